@@ -1,0 +1,190 @@
+#pragma once
+// Loader for the frame calibration file calib.json of the layout in ../shared/data (KITTI and
+// nuScenes): lidar file description, and per camera the image size, intrinsics K (3x3),
+// T_cam_from_lidar (4x4, motion-compensated for nuScenes) and, where present, the nuScenes
+// sensor and ego-pose transforms. Matrices are row-major nested lists. Every transform passes
+// Rigid3's validation; any missing or malformed field throws mvp::Error naming the file and
+// the field path (for example "calib.json: cameras.CAM_FRONT.K[2][2]: expected a number").
+// Needs nlohmann_json (target mvp::io).
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "mvp/camera/rigid.hpp"
+#include "mvp/core/error.hpp"
+#include "mvp/core/types.hpp"
+
+namespace mvp::io {
+
+struct CameraCalib {
+  std::string name;  // "image_2", "CAM_FRONT", ...
+  std::string file;  // image file relative to the frame directory
+  ImageSize size;
+  Mat3d K;
+  Rigid3d cam_from_lidar;
+  std::optional<std::int64_t> timestamp_us;
+  std::optional<Rigid3d> ego_from_cam;
+  std::optional<Rigid3d> global_from_ego_at_cam;  // nuScenes: derived ego pose at camera time
+};
+
+struct LidarCalib {
+  std::string file;
+  std::size_t num_fields = 0;
+  std::vector<std::string> fields;
+  long long num_points = -1;
+  std::optional<std::int64_t> timestamp_us;
+  std::optional<Rigid3d> ego_from_lidar;
+  std::optional<Rigid3d> global_from_ego;  // ego pose at lidar time
+};
+
+struct FrameCalib {
+  std::string dataset;              // "kitti" or "nuscenes"
+  LidarCalib lidar;
+  std::vector<CameraCalib> cameras;  // in file order
+};
+
+namespace detail {
+
+using Json = nlohmann::ordered_json;
+
+class JsonReader {
+ public:
+  explicit JsonReader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+    mvp::detail::fail(source_, ": ", path, ": ", what);
+  }
+  const Json& member(const Json& obj, const std::string& path, const std::string& key) const {
+    if (!obj.is_object()) fail(path, "expected an object");
+    const auto it = obj.find(key);
+    if (it == obj.end()) fail(join(path, key), "missing");
+    return *it;
+  }
+  const Json* optional_member(const Json& obj, const std::string& key) const {
+    const auto it = obj.find(key);
+    return it == obj.end() ? nullptr : &*it;
+  }
+  double number(const Json& v, const std::string& path) const {
+    if (!v.is_number()) fail(path, "expected a number, got " + v.dump());
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) fail(path, "not finite");
+    return d;
+  }
+  long long integer(const Json& v, const std::string& path) const {
+    if (!v.is_number_integer()) fail(path, "expected an integer, got " + v.dump());
+    return v.get<long long>();
+  }
+  std::string string(const Json& v, const std::string& path) const {
+    if (!v.is_string()) fail(path, "expected a string, got " + v.dump());
+    return v.get<std::string>();
+  }
+  template <int R, int C>
+  Eigen::Matrix<double, R, C> matrix(const Json& v, const std::string& path) const {
+    if (!v.is_array() || v.size() != R)
+      fail(path, "expected a " + std::to_string(R) + "x" + std::to_string(C) + " nested list");
+    Eigen::Matrix<double, R, C> m;
+    for (int r = 0; r < R; ++r) {
+      const Json& row = v[static_cast<std::size_t>(r)];
+      const std::string rp = path + "[" + std::to_string(r) + "]";
+      if (!row.is_array() || row.size() != C)
+        fail(rp, "expected a list of " + std::to_string(C) + " numbers");
+      for (int c = 0; c < C; ++c)
+        m(r, c) = number(row[static_cast<std::size_t>(c)], rp + "[" + std::to_string(c) + "]");
+    }
+    return m;
+  }
+  Rigid3d rigid(const Json& v, const std::string& path) const {
+    const Mat4d m = matrix<4, 4>(v, path);
+    try {
+      return Rigid3d::from_matrix(m, path);
+    } catch (const Error& e) {
+      mvp::detail::fail(source_, ": ", e.what());
+    }
+  }
+  std::optional<Rigid3d> optional_rigid(const Json& obj, const std::string& path,
+                                        const std::string& key) const {
+    const Json* v = optional_member(obj, key);
+    if (!v) return std::nullopt;
+    return rigid(*v, join(path, key));
+  }
+  static std::string join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace detail
+
+// Parses calib.json text; `source` names the file in error messages.
+inline FrameCalib parse_calib_json(const std::string& text, const std::string& source) {
+  detail::Json root;
+  try {
+    root = detail::Json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    mvp::detail::fail(source, ": malformed JSON: ", e.what());
+  }
+  const detail::JsonReader rd(source);
+  FrameCalib calib;
+  if (const auto* ds = rd.optional_member(root, "dataset")) calib.dataset = rd.string(*ds, "dataset");
+
+  const auto& lidar = rd.member(root, "", "lidar");
+  calib.lidar.file = rd.string(rd.member(lidar, "lidar", "file"), "lidar.file");
+  if (const auto* dt = rd.optional_member(lidar, "dtype")) {
+    const std::string dtype = rd.string(*dt, "lidar.dtype");
+    if (dtype != "float32_le") rd.fail("lidar.dtype", "'" + dtype + "' (only float32_le)");
+  }
+  const long long nf = rd.integer(rd.member(lidar, "lidar", "num_fields"), "lidar.num_fields");
+  if (nf < 3 || nf > 64) rd.fail("lidar.num_fields", std::to_string(nf) + " (need 3..64)");
+  calib.lidar.num_fields = static_cast<std::size_t>(nf);
+  if (const auto* f = rd.optional_member(lidar, "fields")) {
+    if (!f->is_array() || f->size() != calib.lidar.num_fields)
+      rd.fail("lidar.fields", "expected a list of " + std::to_string(nf) + " names");
+    for (std::size_t i = 0; i < f->size(); ++i)
+      calib.lidar.fields.push_back(rd.string((*f)[i], "lidar.fields[" + std::to_string(i) + "]"));
+  }
+  if (const auto* np = rd.optional_member(lidar, "num_points")) {
+    calib.lidar.num_points = rd.integer(*np, "lidar.num_points");
+    if (calib.lidar.num_points < 0) rd.fail("lidar.num_points", "negative");
+  }
+  if (const auto* ts = rd.optional_member(lidar, "timestamp_us"))
+    calib.lidar.timestamp_us = rd.integer(*ts, "lidar.timestamp_us");
+  calib.lidar.ego_from_lidar = rd.optional_rigid(lidar, "lidar", "T_ego_from_lidar");
+  calib.lidar.global_from_ego = rd.optional_rigid(lidar, "lidar", "T_global_from_ego");
+
+  const auto& cams = rd.member(root, "", "cameras");
+  if (!cams.is_object() || cams.empty()) rd.fail("cameras", "expected a non-empty object");
+  for (const auto& [name, cam] : cams.items()) {
+    const std::string p = "cameras." + name;
+    CameraCalib c;
+    c.name = name;
+    c.file = rd.string(rd.member(cam, p, "file"), p + ".file");
+    const long long w = rd.integer(rd.member(cam, p, "width"), p + ".width");
+    const long long h = rd.integer(rd.member(cam, p, "height"), p + ".height");
+    if (w <= 0 || w > 32768) rd.fail(p + ".width", std::to_string(w) + " (need 1..32768)");
+    if (h <= 0 || h > 32768) rd.fail(p + ".height", std::to_string(h) + " (need 1..32768)");
+    c.size = {static_cast<int>(w), static_cast<int>(h)};
+    c.K = rd.matrix<3, 3>(rd.member(cam, p, "K"), p + ".K");
+    c.cam_from_lidar = rd.rigid(rd.member(cam, p, "T_cam_from_lidar"), p + ".T_cam_from_lidar");
+    if (const auto* ts = rd.optional_member(cam, "timestamp_us"))
+      c.timestamp_us = rd.integer(*ts, p + ".timestamp_us");
+    c.ego_from_cam = rd.optional_rigid(cam, p, "T_ego_from_cam");
+    c.global_from_ego_at_cam = rd.optional_rigid(cam, p, "T_global_from_ego_at_cam_time_derived");
+    calib.cameras.push_back(std::move(c));
+  }
+  return calib;
+}
+
+inline FrameCalib read_calib_json(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) mvp::detail::fail(path, ": cannot open calibration file");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return parse_calib_json(text, path);
+}
+
+}  // namespace mvp::io

@@ -1,0 +1,21 @@
+find_package(doctest REQUIRED)
+
+# doctest's main, compiled once and shared by every test executable.
+add_library(mvp_test_main STATIC support/test_main.cpp)
+target_link_libraries(mvp_test_main PUBLIC mvp::mvp doctest::doctest)
+target_include_directories(mvp_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(mvp_test_main PUBLIC MVP_DATA_DIR="${MVP_DATA_DIR}")
+mvp_target_warnings(mvp_test_main)
+
+# One executable per tests/test_*.cpp, each registered with CTest.
+file(GLOB _mvp_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(_src ${_mvp_test_sources})
+  get_filename_component(_name ${_src} NAME_WE)
+  add_executable(${_name} ${_src})
+  target_link_libraries(${_name} PRIVATE mvp_test_main)
+  if(TARGET mvp::io)
+    target_link_libraries(${_name} PRIVATE mvp::io)
+  endif()
+  mvp_target_warnings(${_name})
+  add_test(NAME ${_name} COMMAND ${_name})
+endforeach()
