@@ -52,14 +52,18 @@ set(MVP_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
 
 if(MVP_BUILD_TESTS)
   enable_testing()
+endif()
+# The tool first: tests and benchmarks link its building blocks when it is built.
+if(MVP_BUILD_EXAMPLES)
+  include(GNUInstallDirs)
+  add_subdirectory(tools)
+  add_subdirectory(examples)
+endif()
+if(MVP_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(MVP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
-endif()
-if(MVP_BUILD_EXAMPLES)
-  add_subdirectory(examples)
-  add_subdirectory(tools)
 endif()
 
 if(MVP_INSTALL)

@@ -1,1 +1,6 @@
-# examples
+add_executable(readme_example readme_example.cpp)
+target_link_libraries(readme_example PRIVATE mvp::mvp)
+mvp_target_warnings(readme_example)
+if(MVP_BUILD_TESTS)
+  add_test(NAME readme_example COMMAND readme_example)
+endif()

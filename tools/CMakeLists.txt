@@ -1,1 +1,24 @@
-# tools
+# The mvp command-line tool. Its building blocks (frame loading, image files, output writing,
+# pictures, evaluation) form a static library that the tool and the tests share.
+if(NOT TARGET mvp::io)
+  message(FATAL_ERROR "the mvp tool needs nlohmann_json (Debian: nlohmann-json3-dev)")
+endif()
+find_path(MVP_STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
+find_library(MVP_STB_LIBRARY stb REQUIRED)
+
+file(GLOB _mvp_tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mvp/*.cpp)
+list(FILTER _mvp_tool_sources EXCLUDE REGEX ".*/main\\.cpp$")
+add_library(mvp_tool_lib STATIC ${_mvp_tool_sources})
+target_include_directories(mvp_tool_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mvp)
+target_include_directories(mvp_tool_lib SYSTEM PRIVATE ${MVP_STB_INCLUDE_DIR})
+target_link_libraries(mvp_tool_lib PUBLIC mvp::io PRIVATE ${MVP_STB_LIBRARY})
+mvp_target_warnings(mvp_tool_lib)
+
+add_executable(mvp_cli mvp/main.cpp)
+set_target_properties(mvp_cli PROPERTIES OUTPUT_NAME mvp RUNTIME_OUTPUT_DIRECTORY
+                                                          ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(mvp_cli PRIVATE mvp_tool_lib)
+mvp_target_warnings(mvp_cli)
+if(MVP_INSTALL)
+  install(TARGETS mvp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

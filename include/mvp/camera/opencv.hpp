@@ -60,7 +60,9 @@ class OpenCvRadTan {
       : OpenCvRadTan(fx, fy, cx, cy, std::span<const Scalar>(coeffs.begin(), coeffs.size())) {}
 
   std::optional<Vec2> project(const Vec3& p_cam) const {
-    if (!(p_cam.z() > 0)) return std::nullopt;
+    // z = +inf would otherwise land on (cx, cy) with infinite depth.
+    if (!(p_cam.z() > 0 && p_cam.z() < std::numeric_limits<Scalar>::infinity()))
+      return std::nullopt;
     const Scalar x = p_cam.x() / p_cam.z(), y = p_cam.y() / p_cam.z();
     const Scalar r2 = x * x + y * y;
     if (!(r2 <= max_r2_)) return std::nullopt;  // also rejects NaN
@@ -126,9 +128,11 @@ class OpenCvRadTan {
   template <class Scalar2>
   OpenCvRadTan<Scalar2> cast() const {
     std::array<Scalar2, 8> c;
-    for (int i = 0; i < 8; ++i) c[static_cast<std::size_t>(i)] = Scalar2(d_[static_cast<std::size_t>(i)]);
-    return OpenCvRadTan<Scalar2>(Scalar2(fx_), Scalar2(fy_), Scalar2(cx_), Scalar2(cy_),
-                                 std::span<const Scalar2>(c.data(), static_cast<std::size_t>(num_coeffs_)));
+    for (int i = 0; i < 8; ++i)
+      c[static_cast<std::size_t>(i)] = Scalar2(d_[static_cast<std::size_t>(i)]);
+    return OpenCvRadTan<Scalar2>(
+        Scalar2(fx_), Scalar2(fy_), Scalar2(cx_), Scalar2(cy_),
+        std::span<const Scalar2>(c.data(), static_cast<std::size_t>(num_coeffs_)));
   }
 
  private:

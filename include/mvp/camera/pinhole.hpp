@@ -3,6 +3,7 @@
 //   u = fx * x / z + cx,  v = fy * y / z + cy.
 #include <array>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "mvp/camera/camera_model.hpp"
@@ -43,7 +44,9 @@ class Pinhole {
   }
 
   std::optional<Vec2> project(const Vec3& p_cam) const {
-    if (!(p_cam.z() > 0)) return std::nullopt;
+    // z = +inf would otherwise land on (cx, cy) with infinite depth.
+    if (!(p_cam.z() > 0 && p_cam.z() < std::numeric_limits<Scalar>::infinity()))
+      return std::nullopt;
     const Scalar inv_z = Scalar(1) / p_cam.z();
     const Vec2 uv(fx_ * p_cam.x() * inv_z + cx_, fy_ * p_cam.y() * inv_z + cy_);
     if (!std::isfinite(uv.x()) || !std::isfinite(uv.y())) return std::nullopt;

@@ -35,9 +35,9 @@ struct ProjectedPoint {
 
 // Per-camera counts of one projection call.
 struct CameraProjectionStats {
-  std::size_t in_image = 0;          // kept
-  std::size_t rejected_by_model = 0; // behind the camera or outside the model's valid domain
-  std::size_t outside_image = 0;     // projected, but outside the image or with depth <= 0
+  std::size_t in_image = 0;           // kept
+  std::size_t rejected_by_model = 0;  // depth z <= 0, or outside the model's valid domain
+  std::size_t outside_image = 0;      // projected, but outside the image
 };
 
 template <class Scalar>
@@ -68,7 +68,9 @@ namespace detail {
 
 // x * 0 is NaN exactly when x is NaN or inf, and +-0 otherwise: a branch-free finiteness test
 // that is not fooled by x + y + z overflowing.
-inline bool all_finite(float x, float y, float z) { return (x * 0.f + y * 0.f + z * 0.f) == 0.f; }
+inline bool all_finite(float x, float y, float z) {
+  return (x * 0.f + y * 0.f + z * 0.f) == 0.f;
+}
 
 }  // namespace detail
 
@@ -111,6 +113,12 @@ std::size_t project_points(const PointCloudView& cloud, std::span<const Camera<M
         continue;
       }
       const Vec3<Scalar> p_cam = R * Vec3<Scalar>(Scalar(x), Scalar(y), Scalar(z)) + t;
+      // Every convention needs z > 0; testing it first spares models with expensive
+      // projections (fisheye: atan2) the half of the sweep behind the camera.
+      if (!(p_cam.z() > 0)) {
+        ++rejected;
+        continue;
+      }
       const auto uv = cam.model.project(p_cam);
       if (!uv) {
         ++rejected;
@@ -119,7 +127,7 @@ std::size_t project_points(const PointCloudView& cloud, std::span<const Camera<M
       const Scalar u = uv->x(), v = uv->y();
       // Branch-free append: always write, advance only when kept (capacity n suffices).
       dst[count] = ProjectedPoint<Scalar>{static_cast<PointIndex>(i), u, v, p_cam.z()};
-      count += static_cast<std::size_t>(in_image<Convention>(u, v, cam.size) & (p_cam.z() > 0));
+      count += static_cast<std::size_t>(in_image<Convention>(u, v, cam.size));
     }
     buf.count_ = count;
     buf.stats_.in_image = count;
@@ -135,9 +143,8 @@ template <PixelConvention Convention = StandardPixels, CameraModel M>
 std::size_t project_points(const PointCloudView& cloud, const std::vector<Camera<M>>& cameras,
                            std::vector<ProjectionBuffer<typename M::Scalar>>& out) {
   out.resize(cameras.size());
-  return project_points<Convention, M>(
-      cloud, std::span<const Camera<M>>(cameras),
-      std::span<ProjectionBuffer<typename M::Scalar>>(out));
+  return project_points<Convention, M>(cloud, std::span<const Camera<M>>(cameras),
+                                       std::span<ProjectionBuffer<typename M::Scalar>>(out));
 }
 
 }  // namespace mvp

@@ -71,10 +71,13 @@ class Rigid3 {
     return m;
   }
 
-  // The inverse of a rigid transform: R^T, -R^T t.
+  // The inverse: R^-1, -R^-1 t. R^-1 is the exact 3x3 inverse (cofactors), not R^T: a
+  // calibration read from a file is orthonormal only to ~1e-7, and R^T would then move points
+  // 50 m away by microns (to Tolerance::rigid x 50 m in the worst case accepted), where the
+  // reference implementation inverts the matrix.
   Rigid3 inverse() const {
     Rigid3 out;
-    out.rotation_ = rotation_.transpose();
+    out.rotation_ = rotation_.inverse();
     out.translation_ = -(out.rotation_ * translation_);
     return out;
   }

@@ -79,6 +79,13 @@ class InstanceMask {
     detail::fail("InstanceMask::pixel: index ", k, " out of range ", num_pixels());
   }
 
+  // Number of mask pixels in the rows above image row y (0 above the box, num_pixels() below).
+  std::size_t pixels_before_row(int y) const {
+    if (y <= box_.y0) return 0;
+    if (y >= box_.y1) return num_pixels();
+    return row_pixels_[static_cast<std::size_t>(y - box_.y0)];
+  }
+
   // Calls f(x, y) for every mask pixel in row-major order.
   template <class F>
   void for_each_pixel(F&& f) const {

@@ -42,7 +42,7 @@ struct LidarCalib {
 };
 
 struct FrameCalib {
-  std::string dataset;              // "kitti" or "nuscenes"
+  std::string dataset;  // "kitti" or "nuscenes"
   LidarCalib lidar;
   std::vector<CameraCalib> cameras;  // in file order
 };
@@ -56,7 +56,7 @@ class JsonReader {
   explicit JsonReader(std::string source) : source_(std::move(source)) {}
 
   [[noreturn]] void fail(const std::string& path, const std::string& what) const {
-    mvp::detail::fail(source_, ": ", path, ": ", what);
+    mvp::detail::fail(source_, ": ", path.empty() ? "(top level)" : path, ": ", what);
   }
   const Json& member(const Json& obj, const std::string& path, const std::string& key) const {
     if (!obj.is_object()) fail(path, "expected an object");
@@ -131,7 +131,8 @@ inline FrameCalib parse_calib_json(const std::string& text, const std::string& s
   }
   const detail::JsonReader rd(source);
   FrameCalib calib;
-  if (const auto* ds = rd.optional_member(root, "dataset")) calib.dataset = rd.string(*ds, "dataset");
+  if (const auto* ds = rd.optional_member(root, "dataset"))
+    calib.dataset = rd.string(*ds, "dataset");
 
   const auto& lidar = rd.member(root, "", "lidar");
   calib.lidar.file = rd.string(rd.member(lidar, "lidar", "file"), "lidar.file");

@@ -4,6 +4,7 @@
 #include <bit>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -17,7 +18,9 @@ struct LidarCloud {
   std::vector<float> data;  // num_points * num_fields, interleaved
   std::size_t num_fields = 0;
   std::size_t size() const { return num_fields == 0 ? 0 : data.size() / num_fields; }
-  PointCloudView view() const { return PointCloudView::interleaved(data.data(), size(), num_fields); }
+  PointCloudView view() const {
+    return PointCloudView::interleaved(data.data(), size(), num_fields);
+  }
 };
 
 // Reads `path`. Throws mvp::Error naming the file if it cannot be read, if its size is not a
@@ -25,23 +28,26 @@ struct LidarCloud {
 inline LidarCloud read_lidar_bin(const std::string& path, std::size_t num_fields,
                                  long long expected_points = -1) {
   static_assert(std::endian::native == std::endian::little, "mvp reads little-endian files");
-  if (num_fields < 3) detail::fail(path, ": num_fields = ", num_fields, " (need >= 3)");
+  if (num_fields < 3) mvp::detail::fail(path, ": num_fields = ", num_fields, " (need >= 3)");
+  // A directory opens as a stream whose size reads as 2^63 - 1; name the real problem.
+  if (std::filesystem::is_directory(path))
+    mvp::detail::fail(path, ": is a directory, not a lidar file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) detail::fail(path, ": cannot open lidar file");
+  if (!in) mvp::detail::fail(path, ": cannot open lidar file");
   const std::streamoff bytes = in.tellg();
-  if (bytes < 0) detail::fail(path, ": cannot determine the file size");
+  if (bytes < 0) mvp::detail::fail(path, ": cannot determine the file size");
   const std::size_t record = 4 * num_fields;
   if (static_cast<std::size_t>(bytes) % record != 0)
-    detail::fail(path, ": size ", bytes, " bytes is not a multiple of ", record,
-                 " (4 bytes x ", num_fields, " fields); truncated or wrong num_fields");
+    mvp::detail::fail(path, ": size ", bytes, " bytes is not a multiple of ", record,
+                      " (4 bytes x ", num_fields, " fields); truncated or wrong num_fields");
   LidarCloud cloud;
   cloud.num_fields = num_fields;
   cloud.data.resize(static_cast<std::size_t>(bytes) / 4);
   in.seekg(0);
   if (!in.read(reinterpret_cast<char*>(cloud.data.data()), bytes))
-    detail::fail(path, ": read failed after ", in.gcount(), " of ", bytes, " bytes");
+    mvp::detail::fail(path, ": read failed after ", in.gcount(), " of ", bytes, " bytes");
   if (expected_points >= 0 && static_cast<long long>(cloud.size()) != expected_points)
-    detail::fail(path, ": holds ", cloud.size(), " points but num_points = ", expected_points);
+    mvp::detail::fail(path, ": holds ", cloud.size(), " points but num_points = ", expected_points);
   return cloud;
 }
 

@@ -1,0 +1,40 @@
+#pragma once
+// Nearest: the depth of the nearest frustum point in pixel space, copied unchanged (the paper's
+// d_k = argmin ||p_i - s_k||, and the reference). Ties go to the lowest point index.
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <string_view>
+
+#include "mvp/completion/completion.hpp"
+
+namespace mvp {
+
+struct NearestDepth {
+  static constexpr std::string_view name = "nearest";
+  double max_pixel_distance = std::numeric_limits<double>::infinity();
+
+  NearestDepth() = default;
+  explicit NearestDepth(double max_pixel_distance_) : max_pixel_distance(max_pixel_distance_) {
+    detail::check_max_pixel_distance<double>("NearestDepth", max_pixel_distance);
+  }
+
+  template <class Scalar>
+  std::size_t prepare(FrustumBuffers<Scalar>&, CompletionScratch<Scalar>&) const {
+    return 0;
+  }
+
+  template <class Scalar>
+  std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f,
+                                                const ImageGrid<Scalar>& grid,
+                                                const Vec2<Scalar>& uv,
+                                                CompletionScratch<Scalar>&) const {
+    const auto nb = grid.nearest(uv, detail::sq_limit<Scalar>(max_pixel_distance));
+    if (!nb) return std::nullopt;
+    return DepthEstimate<Scalar>{f.depth[nb->index], f.index[nb->index], std::sqrt(nb->sq_dist)};
+  }
+};
+static_assert(DepthCompletion<NearestDepth, float>);
+static_assert(DepthCompletion<NearestDepth, double>);
+
+}  // namespace mvp

@@ -1,0 +1,328 @@
+#pragma once
+// VirtualPointGenerator: the paper's Algorithm 1 for one lidar sweep seen by several cameras.
+//
+//   1. project the sweep into every camera (camera/projection.hpp, pixel convention C);
+//   2. gather each mask's frustum: the projections whose pixel (floor(u), floor(v)) the mask
+//      contains, as the Frustum policy assigns them (generator/frustum.hpp);
+//   3. paint the real points of every frustum with the detection's semantic feature
+//      e = one-hot(class) || score, merged across masks and cameras (PaintMerge);
+//   4. for each detection: the Completion policy may prune the frustum; an ImageGrid is built on
+//      it; the Sampler draws pixels from the mask (detection d draws from its own stream
+//      SplitMix64::stream(seed, d)); each sample gets a depth from the Completion policy and is
+//      unprojected by the camera model into the lidar frame.
+//      (With the `sweep` argument s of generate(), the stream is stream(seed, d, s).)
+//
+// Output order: cameras in rig order, inside a camera detections in list order, inside a
+// detection samples in sampler order. Painted points ascend by input index.
+//
+// Memory: all scratch lives in GeneratorWorkspace and all results in GeneratorOutput, both owned
+// by the caller and reused; after the first sweep of the largest size neither allocates. The
+// generator itself is immutable: one generator may serve several threads, each with its own
+// workspace and output.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "mvp/camera/camera.hpp"
+#include "mvp/camera/camera_model.hpp"
+#include "mvp/camera/pixel_convention.hpp"
+#include "mvp/camera/projection.hpp"
+#include "mvp/completion/completion.hpp"
+#include "mvp/core/detection.hpp"
+#include "mvp/core/error.hpp"
+#include "mvp/core/point_cloud.hpp"
+#include "mvp/core/random.hpp"
+#include "mvp/generator/frustum.hpp"
+#include "mvp/generator/output.hpp"
+#include "mvp/index/image_grid.hpp"
+#include "mvp/sampling/sampler.hpp"
+
+namespace mvp {
+
+// How a real point inside several masks (of one camera under AllMasks, or of several cameras)
+// merges their features.
+enum class PaintMerge {
+  max,            // element-wise max of the features (the reference)
+  highest_score,  // the feature of the highest-scoring detection (ties: lowest index)
+};
+
+struct GeneratorConfig {
+  std::uint64_t seed = 0;
+  int num_classes = 10;
+  PaintMerge paint_merge = PaintMerge::max;
+  // Neighbour search on pixel-snapped projections (floor(u) + centre) instead of the
+  // continuous ones: the reference measures distances between integer pixels.
+  bool snap_to_pixels = false;
+};
+
+template <class Scalar>
+struct GeneratorWorkspace {
+  std::vector<ProjectionBuffer<Scalar>> projections;  // one per camera
+  std::vector<std::uint32_t> detection_order;  // detection indices grouped by camera (stable)
+  std::vector<std::size_t> camera_offsets;     // cameras + 1
+  std::vector<std::uint32_t> membership_det;   // (local detection, projection) pairs
+  std::vector<std::uint32_t> membership_proj;
+  std::vector<std::size_t> frustum_offsets;    // per local detection, into frustum_members
+  std::vector<std::uint32_t> frustum_members;  // projection indices, ascending per detection
+  std::vector<std::size_t> cursor;             // counting-sort fill positions
+  FrustumBuffers<Scalar> frustum;
+  ImageGrid<Scalar> grid;
+  std::vector<Vec2<Scalar>> samples;
+  SamplerScratch sampler_scratch;
+  CompletionScratch<Scalar> completion_scratch;
+  std::vector<std::int32_t> paint_slot;  // per input point: painted slot or -1
+  std::vector<float> paint_features;     // per slot, K + 1 values (max merge)
+  std::vector<std::int32_t> paint_best;  // per slot, best detection (highest-score merge)
+  std::vector<PointIndex> paint_points;  // per slot, the input point
+};
+
+template <CameraModel Model, class Sampler, class Completion, FrustumPolicy Frustum = AllMasks,
+          PixelConvention Convention = StandardPixels>
+requires MaskSampler<Sampler, typename Model::Scalar> &&
+    DepthCompletion<Completion, typename Model::Scalar>
+class VirtualPointGenerator {
+ public:
+  using Scalar = typename Model::Scalar;
+  using CameraType = Camera<Model>;
+
+  explicit VirtualPointGenerator(Sampler sampler = {}, Completion completion = {},
+                                 GeneratorConfig config = {})
+      : sampler_(std::move(sampler)), completion_(std::move(completion)), config_(config) {
+    if (config_.num_classes < 1)
+      detail::fail("VirtualPointGenerator: num_classes = ", config_.num_classes, " (need >= 1)");
+  }
+
+  const Sampler& sampler() const { return sampler_; }
+  const Completion& completion() const { return completion_; }
+  const GeneratorConfig& config() const { return config_; }
+
+  // Runs one sweep. `sweep` selects the random streams: detection d of sweep s samples with
+  // SplitMix64::stream(config.seed, d, s), so a dataset run can give every sweep independent
+  // samples under one seed (pass the sweep's index), or repeat a sweep exactly. Throws
+  // mvp::Error for invalid detections (validate_detections), before any output is written.
+  void generate(const PointCloudView& cloud, std::span<const CameraType> cameras,
+                std::span<const Detection> detections, GeneratorWorkspace<Scalar>& ws,
+                GeneratorOutput<Scalar>& out, std::uint64_t sweep = 0) const {
+    const int num_classes = config_.num_classes;
+    validate_detections(
+        detections, cameras.size(), [&](std::size_t c) { return cameras[c].size; }, num_classes);
+
+    const std::size_t K1 = static_cast<std::size_t>(num_classes) + 1;
+    out.num_classes = num_classes;
+    out.virtual_points.clear();
+    out.virtual_features.clear();
+    out.painted_index.clear();
+    out.painted_features.clear();
+    out.detection_stats.assign(detections.size(), DetectionStats{});
+    out.camera_stats.assign(cameras.size(), CameraProjectionStats{});
+    out.totals = SweepStats{};
+    out.totals.input_points = cloud.size();
+    out.totals.detections = detections.size();
+
+    // 1. Projection.
+    ws.projections.resize(cameras.size());
+    out.totals.non_finite_points = project_points<Convention, Model>(
+        cloud, cameras, std::span<ProjectionBuffer<Scalar>>(ws.projections));
+    for (std::size_t c = 0; c < cameras.size(); ++c) {
+      out.camera_stats[c] = ws.projections[c].stats();
+      out.totals.projections += ws.projections[c].size();
+    }
+
+    // Detections grouped by camera, list order inside a camera (counting sort).
+    ws.camera_offsets.assign(cameras.size() + 1, 0);
+    for (const Detection& d : detections)
+      ws.camera_offsets[static_cast<std::size_t>(d.camera) + 1]++;
+    for (std::size_t c = 0; c < cameras.size(); ++c)
+      ws.camera_offsets[c + 1] += ws.camera_offsets[c];
+    ws.detection_order.resize(detections.size());
+    ws.cursor.assign(ws.camera_offsets.begin(), ws.camera_offsets.end() - 1);
+    for (std::size_t i = 0; i < detections.size(); ++i)
+      ws.detection_order[ws.cursor[static_cast<std::size_t>(detections[i].camera)]++] =
+          static_cast<std::uint32_t>(i);
+
+    // Painting state.
+    if (ws.paint_slot.size() < cloud.size()) ws.paint_slot.resize(cloud.size(), -1);
+    ws.paint_features.clear();
+    ws.paint_best.clear();
+    ws.paint_points.clear();
+
+    const Scalar centre = Scalar(Convention::centre);
+    for (std::size_t c = 0; c < cameras.size(); ++c) {
+      const std::span<const std::uint32_t> order(ws.detection_order.data() + ws.camera_offsets[c],
+                                                 ws.camera_offsets[c + 1] - ws.camera_offsets[c]);
+      if (order.empty()) continue;
+      const ProjectionBuffer<Scalar>& proj = ws.projections[c];
+      build_frustums(proj, detections, order, ws);
+      paint(proj, detections, order, ws, K1);
+      generate_camera(c, cameras[c], proj, detections, order, centre, sweep, ws, out, K1);
+    }
+    finish_painting(cloud.size(), detections, ws, out, K1);
+  }
+
+ private:
+  // Frustum memberships of one camera: CSR over the camera's local detections, projection
+  // indices ascending (= ascending point index) inside each.
+  static void build_frustums(const ProjectionBuffer<Scalar>& proj,
+                             std::span<const Detection> detections,
+                             std::span<const std::uint32_t> order, GeneratorWorkspace<Scalar>& ws) {
+    ws.membership_det.clear();
+    ws.membership_proj.clear();
+    // Bounding box of all masks of this camera: most projections fall outside every mask.
+    PixelBox any{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(),
+                 std::numeric_limits<int>::min(), std::numeric_limits<int>::min()};
+    for (const std::uint32_t i : order) {
+      const PixelBox b = detections[i].mask.box();
+      if (b.empty()) continue;
+      any = {std::min(any.x0, b.x0), std::min(any.y0, b.y0), std::max(any.x1, b.x1),
+             std::max(any.y1, b.y1)};
+    }
+    for (std::size_t j = 0; j < proj.size(); ++j) {
+      const int x = pixel_of(proj[j].u), y = pixel_of(proj[j].v);
+      if (!any.contains(x, y)) continue;
+      Frustum::assign(x, y, detections, order, [&](std::size_t k) {
+        ws.membership_det.push_back(static_cast<std::uint32_t>(k));
+        ws.membership_proj.push_back(static_cast<std::uint32_t>(j));
+      });
+    }
+    ws.frustum_offsets.assign(order.size() + 1, 0);
+    for (const std::uint32_t k : ws.membership_det) ws.frustum_offsets[k + 1]++;
+    for (std::size_t k = 0; k < order.size(); ++k)
+      ws.frustum_offsets[k + 1] += ws.frustum_offsets[k];
+    ws.frustum_members.resize(ws.membership_det.size());
+    // Stable fill: memberships come in increasing projection index.
+    ws.cursor.assign(ws.frustum_offsets.begin(), ws.frustum_offsets.end() - 1);
+    for (std::size_t m = 0; m < ws.membership_det.size(); ++m)
+      ws.frustum_members[ws.cursor[ws.membership_det[m]]++] = ws.membership_proj[m];
+  }
+
+  void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
+             std::span<const std::uint32_t> order, GeneratorWorkspace<Scalar>& ws,
+             std::size_t K1) const {
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      const std::uint32_t det = order[k];
+      const Detection& d = detections[det];
+      for (std::size_t m = ws.frustum_offsets[k]; m < ws.frustum_offsets[k + 1]; ++m) {
+        const PointIndex p = proj[ws.frustum_members[m]].index;
+        std::int32_t& slot = ws.paint_slot[static_cast<std::size_t>(p)];
+        if (slot < 0) {
+          slot = static_cast<std::int32_t>(ws.paint_points.size());
+          ws.paint_points.push_back(p);
+          ws.paint_best.push_back(static_cast<std::int32_t>(det));
+          ws.paint_features.resize(ws.paint_features.size() + K1, 0.f);
+        } else if (config_.paint_merge == PaintMerge::highest_score) {
+          std::int32_t& best = ws.paint_best[static_cast<std::size_t>(slot)];
+          const float s = detections[static_cast<std::size_t>(best)].score;
+          if (d.score > s || (d.score == s && static_cast<std::int32_t>(det) < best))
+            best = static_cast<std::int32_t>(det);
+        }
+        if (config_.paint_merge == PaintMerge::max) {
+          float* f = ws.paint_features.data() + static_cast<std::size_t>(slot) * K1;
+          f[d.class_id] = 1.f;
+          f[K1 - 1] = std::max(f[K1 - 1], d.score);
+        }
+      }
+    }
+  }
+
+  void finish_painting(std::size_t n, std::span<const Detection> detections,
+                       GeneratorWorkspace<Scalar>& ws, GeneratorOutput<Scalar>& out,
+                       std::size_t K1) const {
+    // Scanning the slot array yields ascending indices without a sort; it is reset on the way.
+    out.painted_features.reserve(ws.paint_points.size() * K1);
+    for (std::size_t i = 0; i < n && out.painted_index.size() < ws.paint_points.size(); ++i) {
+      const std::int32_t slot = ws.paint_slot[i];
+      if (slot < 0) continue;
+      ws.paint_slot[i] = -1;
+      out.painted_index.push_back(static_cast<PointIndex>(i));
+      const std::size_t base = out.painted_features.size();
+      if (config_.paint_merge == PaintMerge::max) {
+        const float* f = ws.paint_features.data() + static_cast<std::size_t>(slot) * K1;
+        out.painted_features.insert(out.painted_features.end(), f, f + K1);
+      } else {
+        out.painted_features.resize(base + K1, 0.f);
+        const Detection& d =
+            detections[static_cast<std::size_t>(ws.paint_best[static_cast<std::size_t>(slot)])];
+        out.painted_features[base + static_cast<std::size_t>(d.class_id)] = 1.f;
+        out.painted_features[base + K1 - 1] = d.score;
+      }
+    }
+    out.totals.painted_points = out.painted_index.size();
+  }
+
+  void generate_camera(std::size_t c, const CameraType& camera,
+                       const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
+                       std::span<const std::uint32_t> order, Scalar centre, std::uint64_t sweep,
+                       GeneratorWorkspace<Scalar>& ws, GeneratorOutput<Scalar>& out,
+                       std::size_t K1) const {
+    const Rigid3<Scalar> lidar_from_cam = camera.cam_from_lidar.inverse();
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      const std::uint32_t det = order[k];
+      const Detection& d = detections[det];
+      DetectionStats& st = out.detection_stats[det];
+      st.mask_pixels = d.mask.num_pixels();
+
+      FrustumBuffers<Scalar>& f = ws.frustum;
+      f.clear();
+      for (std::size_t m = ws.frustum_offsets[k]; m < ws.frustum_offsets[k + 1]; ++m) {
+        const ProjectedPoint<Scalar>& p = proj[ws.frustum_members[m]];
+        if (config_.snap_to_pixels)
+          f.uv.emplace_back(Scalar(pixel_of(p.u)) + centre, Scalar(pixel_of(p.v)) + centre);
+        else
+          f.uv.emplace_back(p.u, p.v);
+        f.depth.push_back(p.depth);
+        f.index.push_back(p.index);
+      }
+      st.frustum_points = f.size();
+      st.frustum_removed = completion_.prepare(f, ws.completion_scratch);
+      out.totals.frustum_points += st.frustum_points;
+      out.totals.frustum_removed += st.frustum_removed;
+      if (f.size() == 0) {
+        st.empty_frustum = true;
+        out.totals.empty_frustums++;
+        continue;
+      }
+      ws.grid.build(std::span<const Vec2<Scalar>>(f.uv));
+      const FrustumView<Scalar> view(f);
+
+      ws.samples.clear();
+      SplitMix64 rng = SplitMix64::stream(config_.seed, det, sweep);
+      sampler_.sample(d.mask, det, centre, rng, ws.sampler_scratch, ws.samples);
+      st.samples = ws.samples.size();
+      out.totals.samples += st.samples;
+
+      for (const Vec2<Scalar>& uv : ws.samples) {
+        const auto est = completion_.estimate(view, ws.grid, uv, ws.completion_scratch);
+        if (!est) {
+          st.no_neighbor++;
+          continue;
+        }
+        const auto p_cam = camera.model.unproject(uv, est->depth);
+        if (!p_cam) {
+          st.unproject_failed++;
+          continue;
+        }
+        out.virtual_points.push_back(VirtualPoint<Scalar>{
+            lidar_from_cam * *p_cam, uv, est->depth, est->pixel_distance, est->source,
+            static_cast<std::int32_t>(c), static_cast<std::int32_t>(det)});
+        const std::size_t base = out.virtual_features.size();
+        out.virtual_features.resize(base + K1, 0.f);
+        out.virtual_features[base + static_cast<std::size_t>(d.class_id)] = 1.f;
+        out.virtual_features[base + K1 - 1] = d.score;
+        st.virtual_points++;
+      }
+      out.totals.virtual_points += st.virtual_points;
+      out.totals.no_neighbor += st.no_neighbor;
+      out.totals.unproject_failed += st.unproject_failed;
+    }
+  }
+
+  Sampler sampler_;
+  Completion completion_;
+  GeneratorConfig config_;
+};
+
+}  // namespace mvp

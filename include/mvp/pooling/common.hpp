@@ -1,0 +1,428 @@
+#pragma once
+// What the voxel pooling policies (mean.hpp, split.hpp, hard.hpp, dynamic.hpp) share: the
+// statistics they report, the reusable workspace, the concepts they satisfy, and the sort that
+// groups the points of one or two clouds by voxel.
+//
+// Grouping: every point of the input clouds that is inside the grid (voxel_grid.hpp) gets its
+// voxel key; the (key, point index) pairs are sorted by an LSD radix sort over the grid's key
+// bits only (three 10-bit passes for the 28 key bits of the 1440 x 1440 x 40 CenterPoint grid; a
+// pass whose digit is the same for every point is skipped). The sort is stable, so inside a voxel
+// the points stay in input order, and voxels come out in increasing key order, i.e. sorted by (z,
+// y, x). There is no per-voxel container, no hash map and no dense grid: the workspace holds
+// O(points) and the outputs O(occupied voxels) values, whatever the grid's extent.
+//
+// Point indices: with two clouds (SplitPooling), the points of the second follow those of the
+// first (global index = first.size() + j).
+//
+// Allocation: VoxelWorkspace and the output structs keep their storage between calls; they only
+// grow (std::vector::resize never gives capacity back), so once they have seen the largest cloud
+// and the largest voxel count, later calls do not allocate. VoxelWorkspace::reserve pre-sizes
+// the workspace for a point count.
+//
+// Thread safety: grids and policies are immutable values; give each thread its own workspace
+// and outputs.
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "mvp/core/error.hpp"
+#include "mvp/core/point_cloud.hpp"
+#include "mvp/index/voxel_grid.hpp"
+
+namespace mvp {
+
+// Counts of one pooling call. Every input point is counted in exactly one of non_finite,
+// out_of_range, rejected, or inside() = the points that reached a voxel.
+struct VoxelStats {
+  std::size_t num_points = 0;      // input points, all clouds
+  std::size_t non_finite = 0;      // skipped: x, y or z is NaN or infinite
+  std::size_t out_of_range = 0;    // skipped: finite, outside the grid's range
+  std::size_t rejected = 0;        // skipped by the policy (CenterPointSplit: bad indicator)
+  std::size_t num_voxels = 0;      // occupied voxels, before any max_voxels cap
+  std::size_t dropped_voxels = 0;  // HardPooling: occupied voxels beyond max_voxels
+  std::size_t dropped_points = 0;  // HardPooling: inside points not stored in the output
+  std::size_t inside() const { return num_points - non_finite - out_of_range - rejected; }
+  friend bool operator==(const VoxelStats&, const VoxelStats&) = default;
+};
+
+namespace detail {
+
+// A (key, point index) pair for grids whose key bits and index bits do not fit one word.
+struct WideItem {
+  std::uint64_t key;
+  std::uint32_t index;
+};
+
+struct WorkspaceBuffers {
+  std::vector<std::uint64_t> items, scratch;       // packed key << index_bits | index
+  std::vector<WideItem> wide_items, wide_scratch;  // the same for very large grids
+  std::vector<std::uint32_t> histogram;            // radix digit counts, all passes
+  std::vector<std::uint32_t> order;                // sorted global point indices
+  std::vector<std::uint32_t> run_start;            // voxel v: order[run_start[v] .. [v+1])
+  std::vector<std::uint64_t> run_key;              // voxel v's key
+  std::vector<std::uint32_t> selected;             // HardPooling: voxels kept, output order
+  std::vector<std::int32_t> point_voxel;           // HardPooling first_seen: voxel of a point
+  std::size_t num_sorted = 0;                      // points in order
+  std::size_t num_voxels = 0;                      // runs
+};
+
+struct WorkspaceAccess;
+
+// Keeps the size of v at least n (never shrinks, so repeated calls do not re-initialise).
+template <class T>
+void grow(std::vector<T>& v, std::size_t n) {
+  if (v.size() < n) v.resize(n);
+}
+
+inline VoxelCoord coord_from_zyx(const std::int32_t* zyx) {
+  return {zyx[2], zyx[1], zyx[0]};
+}
+
+template <class... V>
+std::size_t capacity_bytes(const V&... v) {
+  return ((v.capacity() * sizeof(typename V::value_type)) + ... + std::size_t{0});
+}
+
+}  // namespace detail
+
+class VoxelWorkspace {
+ public:
+  // Pre-sizes the workspace for clouds of up to num_points points in total, so that no later
+  // call allocates in it. (Grids whose key bits and index bits together exceed 64, e.g. 2^21 x
+  // 2^21 x 2^16 voxels, sort wide items in buffers that this does not size.)
+  void reserve(std::size_t num_points) {
+    detail::WorkspaceBuffers& b = b_;
+    detail::grow(b.items, num_points);
+    detail::grow(b.scratch, num_points);
+    detail::grow(b.order, num_points);
+    detail::grow(b.run_start, num_points + 1);
+    detail::grow(b.run_key, num_points);
+    detail::grow(b.selected, num_points);
+    detail::grow(b.point_voxel, num_points);
+    detail::grow(b.histogram, 6 * 2048);  // 63 key bits: 6 passes of 11-bit digits
+  }
+  // Bytes held (capacity, not size) by the workspace.
+  std::size_t capacity_bytes() const {
+    const detail::WorkspaceBuffers& b = b_;
+    return detail::capacity_bytes(b.items, b.scratch, b.wide_items, b.wide_scratch, b.histogram,
+                                  b.order, b.run_start, b.run_key, b.selected, b.point_voxel);
+  }
+  // The last grouping: global point indices sorted by (voxel key, index), and per occupied
+  // voxel v (in key order) its key and its points sorted_points()[run_starts()[v] ..
+  // run_starts()[v + 1]).
+  std::span<const std::uint32_t> sorted_points() const { return {b_.order.data(), b_.num_sorted}; }
+  std::size_t num_voxels() const { return b_.num_voxels; }
+  std::span<const std::uint32_t> run_starts() const {
+    return {b_.run_start.data(), b_.num_sorted == 0 ? 0 : b_.num_voxels + 1};
+  }
+  std::span<const std::uint64_t> run_keys() const { return {b_.run_key.data(), b_.num_voxels}; }
+
+ private:
+  friend struct detail::WorkspaceAccess;
+  detail::WorkspaceBuffers b_;
+};
+
+// The per-voxel part shared by the averaging outputs (MeanVoxels, SplitVoxels): one row of
+// num_channels values and one (z, y, x) coordinate per occupied voxel, in sorted key order.
+template <class Scalar>
+struct VoxelFeatures {
+  using RowMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+  std::size_t num_voxels = 0;
+  std::size_t num_channels = 0;
+  std::vector<Scalar> features;      // num_voxels x num_channels, row-major
+  std::vector<std::int32_t> coords;  // num_voxels x 3, (z, y, x)
+
+  std::span<const Scalar> feature(std::size_t v) const {
+    return {features.data() + v * num_channels, num_channels};
+  }
+  VoxelCoord coord(std::size_t v) const { return detail::coord_from_zyx(coords.data() + 3 * v); }
+  Eigen::Map<const RowMatrix> features_matrix() const {
+    return {features.data(), Eigen::Index(num_voxels), Eigen::Index(num_channels)};
+  }
+};
+
+// A policy that pools one cloud into its Output.
+template <class P>
+concept CloudPooling = requires(const P& p, const VoxelGrid<typename P::Scalar>& grid,
+                                const PointCloudView& cloud, typename P::Output& out,
+                                VoxelWorkspace& ws) {
+  requires std::floating_point<typename P::Scalar>;
+  { P::name } -> std::convertible_to<std::string_view>;
+  { p.pool(grid, cloud, out, ws) } -> std::same_as<VoxelStats>;
+};
+
+// A policy that pools two clouds (real, virtual) into its Output.
+template <class P>
+concept TwoCloudPooling = requires(const P& p, const VoxelGrid<typename P::Scalar>& grid,
+                                   const PointCloudView& cloud, typename P::Output& out,
+                                   VoxelWorkspace& ws) {
+  requires std::floating_point<typename P::Scalar>;
+  { P::name } -> std::convertible_to<std::string_view>;
+  { p.pool(grid, cloud, cloud, out, ws) } -> std::same_as<VoxelStats>;
+};
+
+namespace detail {
+
+struct WorkspaceAccess {
+  static WorkspaceBuffers& of(VoxelWorkspace& ws) { return ws.b_; }
+  static const WorkspaceBuffers& of(const VoxelWorkspace& ws) { return ws.b_; }
+};
+
+inline void prefetch(const void* p) {
+#if defined(__GNUC__)
+  __builtin_prefetch(p);
+#else
+  (void)p;
+#endif
+}
+
+// Digit layout of an LSD radix sort over key_bits bits: digits of at most 11 bits, so that
+// every histogram stays in L1, as few passes as that allows.
+struct RadixPlan {
+  int passes = 0, width = 0;
+  std::size_t buckets = 1;
+  std::uint64_t mask = 0;
+  explicit RadixPlan(int key_bits) {
+    if (key_bits == 0) return;
+    passes = (key_bits + 10) / 11;
+    width = (key_bits + passes - 1) / passes;
+    buckets = std::size_t{1} << width;
+    mask = buckets - 1;
+  }
+};
+
+template <int Passes>
+void count_digits_n(const RadixPlan& plan, std::uint32_t* hist, std::uint64_t key) {
+  for (int p = 0; p < Passes; ++p)
+    ++hist[static_cast<std::size_t>(p) * plan.buckets + ((key >> (p * plan.width)) & plan.mask)];
+}
+
+// Adds key's digits to the histograms of every pass (the pass count unrolled: 63 key bits
+// need at most 6 passes).
+inline void count_digits(const RadixPlan& plan, std::uint32_t* hist, std::uint64_t key) {
+  switch (plan.passes) {
+    case 0:
+      return;
+    case 1:
+      return count_digits_n<1>(plan, hist, key);
+    case 2:
+      return count_digits_n<2>(plan, hist, key);
+    case 3:
+      return count_digits_n<3>(plan, hist, key);
+    case 4:
+      return count_digits_n<4>(plan, hist, key);
+    case 5:
+      return count_digits_n<5>(plan, hist, key);
+    default:
+      return count_digits_n<6>(plan, hist, key);
+  }
+}
+
+// Stable LSD radix sort of the n items of a (b holds n more) whose histograms hist (plan.passes
+// x plan.buckets counts of digit(item, pass * width, mask)) were counted by the caller while
+// producing the items. Returns the array that holds the result (a or b).
+template <class Item, class Digit>
+Item* radix_sort(Item* a, Item* b, std::size_t n, const RadixPlan& plan, std::uint32_t* hist,
+                 const Digit& digit) {
+  if (n < 2) return a;
+  for (int p = 0; p < plan.passes; ++p) {
+    std::uint32_t* h = hist + static_cast<std::size_t>(p) * plan.buckets;
+    const int shift = p * plan.width;
+    if (h[digit(a[0], shift, plan.mask)] == n) continue;  // one digit value: already in order
+    std::uint32_t sum = 0;
+    for (std::size_t d = 0; d < plan.buckets; ++d) sum += std::exchange(h[d], sum);
+    for (std::size_t i = 0; i < n; ++i) b[h[digit(a[i], shift, plan.mask)]++] = a[i];
+    std::swap(a, b);
+  }
+  return a;
+}
+
+// Groups the points of `clouds` by voxel into ws (order, run_start, run_key) and fills the
+// point counts of stats (everything else zero). accept(cloud_index, row) is asked for every
+// inside point; a point it refuses is counted in stats.rejected and left out.
+template <class Scalar, class Accept>
+void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> clouds,
+                 VoxelWorkspace& ws, VoxelStats& stats, const Accept& accept) {
+  WorkspaceBuffers& b = WorkspaceAccess::of(ws);
+  std::size_t total = 0;
+  for (const PointCloudView& c : clouds) total += c.size();
+  if (total > std::numeric_limits<std::uint32_t>::max())
+    fail("voxel pooling: ", total, " points in total exceed the 32-bit index range");
+  stats = VoxelStats{};
+  stats.num_points = total;
+
+  const int key_bits = grid.key_bits();
+  const int index_bits = std::max(1, int(std::bit_width(total)));
+  const bool packed = key_bits + index_bits <= 64;
+  if (packed) {
+    grow(b.items, total);
+    grow(b.scratch, total);
+  } else {
+    grow(b.wide_items, total);
+    grow(b.wide_scratch, total);
+  }
+  const RadixPlan plan(key_bits);
+  const std::size_t hist_size = plan.buckets * static_cast<std::size_t>(plan.passes);
+  grow(b.histogram, hist_size);
+  std::uint32_t* hist = b.histogram.data();
+  std::fill(hist, hist + hist_size, 0u);
+
+  // Keys of the inside points in increasing global index (so the stable sort orders by (key,
+  // index)), computed a block at a time so that VoxelGrid::keys_of vectorizes, with the radix
+  // histograms counted on the way.
+  constexpr std::size_t block = 256;
+  std::array<Scalar, block> xs, ys, zs;
+  std::array<std::uint64_t, block> keys;
+  std::size_t count = 0;
+  std::uint32_t base = 0;
+  for (std::size_t c = 0; c < clouds.size(); ++c) {
+    const PointCloudView& cloud = clouds[c];
+    const float* data = cloud.data();
+    const std::size_t n = cloud.size(), ps = cloud.point_stride(), fs = cloud.field_stride();
+    for (std::size_t i0 = 0; i0 < n; i0 += block) {
+      const std::size_t m = std::min(block, n - i0);
+      for (std::size_t j = 0; j < m; ++j) {
+        const float* p = data + (i0 + j) * ps;
+        xs[j] = Scalar(p[0]);
+        ys[j] = Scalar(p[fs]);
+        zs[j] = Scalar(p[2 * fs]);
+      }
+      grid.keys_of(xs.data(), ys.data(), zs.data(), m, keys.data());
+      for (std::size_t j = 0; j < m; ++j) {
+        const std::uint64_t key = keys[j];
+        if (key == VoxelGrid<Scalar>::invalid_key) {
+          if (std::isfinite(xs[j]) && std::isfinite(ys[j]) && std::isfinite(zs[j]))
+            ++stats.out_of_range;
+          else
+            ++stats.non_finite;
+          continue;
+        }
+        if (!accept(c, data + (i0 + j) * ps)) {
+          ++stats.rejected;
+          continue;
+        }
+        const std::uint32_t index = base + static_cast<std::uint32_t>(i0 + j);
+        if (packed)
+          b.items[count++] = (key << index_bits) | index;
+        else
+          b.wide_items[count++] = WideItem{key, index};
+        count_digits(plan, hist, key);
+      }
+    }
+    base += static_cast<std::uint32_t>(n);
+  }
+
+  grow(b.order, count);
+  grow(b.run_start, count + 1);
+  grow(b.run_key, count);
+  std::uint32_t* order = b.order.data();
+  std::uint32_t* run_start = b.run_start.data();
+  std::uint64_t* run_key = b.run_key.data();
+  std::size_t runs = 0;
+  std::uint64_t previous = VoxelGrid<Scalar>::invalid_key;  // never a key
+  // Branch-free run detection: always write, advance when the key changes (capacity suffices).
+  auto emit = [&](std::size_t k, std::uint64_t key, std::uint32_t index) {
+    order[k] = index;
+    run_start[runs] = static_cast<std::uint32_t>(k);
+    run_key[runs] = key;
+    runs += static_cast<std::size_t>(key != previous);
+    previous = key;
+  };
+  if (packed) {
+    const std::uint64_t* sorted =
+        radix_sort(b.items.data(), b.scratch.data(), count, plan, hist,
+                   [index_bits](std::uint64_t item, int shift, std::uint64_t mask) {
+                     return static_cast<std::size_t>((item >> (index_bits + shift)) & mask);
+                   });
+    const std::uint64_t index_mask = (std::uint64_t{1} << index_bits) - 1;
+    for (std::size_t k = 0; k < count; ++k)
+      emit(k, sorted[k] >> index_bits, static_cast<std::uint32_t>(sorted[k] & index_mask));
+  } else {
+    const WideItem* sorted =
+        radix_sort(b.wide_items.data(), b.wide_scratch.data(), count, plan, hist,
+                   [](const WideItem& item, int shift, std::uint64_t mask) {
+                     return static_cast<std::size_t>((item.key >> shift) & mask);
+                   });
+    for (std::size_t k = 0; k < count; ++k) emit(k, sorted[k].key, sorted[k].index);
+  }
+  run_start[runs] = static_cast<std::uint32_t>(count);
+  b.num_sorted = count;
+  b.num_voxels = runs;
+  stats.num_voxels = runs;
+}
+
+template <class Scalar>
+void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> clouds,
+                 VoxelWorkspace& ws, VoxelStats& stats) {
+  sort_points(grid, clouds, ws, stats, [](std::size_t, const float*) { return true; });
+}
+
+// Writes the (z, y, x) coordinate of `key` to zyx[0..3).
+template <class Scalar>
+void write_zyx(const VoxelGrid<Scalar>& grid, std::uint64_t key, std::int32_t* zyx) {
+  const VoxelCoord c = grid.coord(key);
+  zyx[0] = c.z;
+  zyx[1] = c.y;
+  zyx[2] = c.x;
+}
+
+// Per-voxel means of G channel groups over the last grouping in ws. For voxel v, group g's
+// channels go to features[v * row_stride + offset[g] + c] (zeros when the voxel has no point of
+// group g) and its point count to counts[g][v]. Source supplies, for a global point index i,
+// group(i) in [0, G), row(i) (the point's first float, also prefetched) and value(row, g, c)
+// (channel c of group g); channels 0, 1, 2 of every group are x, y, z.
+//
+// Precision: x, y, z are accumulated relative to the voxel's minimum corner (every summand is
+// in [0, voxel size]), so float sums of points 50 m away keep float resolution whatever the
+// count; the other channels (intensity, time, labels, scores: small magnitudes) are summed as
+// they are, a relative error of at most count * epsilon.
+template <std::size_t G, class Scalar, class Source>
+void average_groups(const VoxelGrid<Scalar>& grid, const VoxelWorkspace& ws, const Source& src,
+                    const std::array<std::size_t, G>& channels,
+                    const std::array<std::size_t, G>& offset, std::size_t row_stride,
+                    Scalar* features, const std::array<std::int32_t*, G>& counts) {
+  const WorkspaceBuffers& b = WorkspaceAccess::of(ws);
+  const std::uint32_t* order = b.order.data();
+  const std::uint32_t* start = b.run_start.data();
+  const std::size_t num_sorted = b.num_sorted;
+  // Points are visited in voxel order, i.e. at random places of the input: fetch ahead.
+  constexpr std::size_t lookahead = 16;
+  for (std::size_t v = 0; v < b.num_voxels; ++v) {
+    Scalar* row = features + v * row_stride;
+    std::fill(row, row + row_stride, Scalar(0));
+    const Vec3<Scalar> corner = grid.voxel_min(grid.coord(b.run_key[v]));
+    std::array<std::int32_t, G> n{};
+    for (std::size_t k = start[v]; k < start[v + 1]; ++k) {
+      if (k + lookahead < num_sorted) prefetch(src.row(order[k + lookahead]));
+      const std::uint32_t i = order[k];
+      const std::size_t g = src.group(i);
+      const float* p = src.row(i);
+      ++n[g];
+      Scalar* acc = row + offset[g];
+      for (std::size_t c = 0; c < 3; ++c) acc[c] += src.value(p, g, c) - corner[Eigen::Index(c)];
+      for (std::size_t c = 3; c < channels[g]; ++c) acc[c] += src.value(p, g, c);
+    }
+    for (std::size_t g = 0; g < G; ++g) {
+      counts[g][v] = n[g];
+      if (n[g] == 0) continue;
+      Scalar* acc = row + offset[g];
+      const Scalar inv = Scalar(1) / Scalar(n[g]);
+      for (std::size_t c = 0; c < 3; ++c) acc[c] = corner[Eigen::Index(c)] + acc[c] * inv;
+      for (std::size_t c = 3; c < channels[g]; ++c) acc[c] *= inv;
+    }
+  }
+}
+
+}  // namespace detail
+}  // namespace mvp

@@ -1,0 +1,88 @@
+#pragma once
+// Loading of one frame directory of the layout in ../shared/data (calib.json, lidar.bin,
+// boxes.txt, masks_derived/<camera>.png + .txt) and of COCO-style detection results, into the
+// library's types. Every error throws mvp::Error naming the file and the field.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "mvp/camera/camera.hpp"
+#include "mvp/camera/pinhole.hpp"
+#include "mvp/core/detection.hpp"
+#include "mvp/io/calib.hpp"
+#include "mvp/io/lidar_bin.hpp"
+
+namespace mvp::tools {
+
+// A 3D box of boxes.txt, in the lidar frame: geometric centre, size along heading / width /
+// height, yaw about lidar +z.
+struct Box3 {
+  int id = 0;
+  std::string class_name;
+  double x = 0, y = 0, z = 0, l = 0, w = 0, h = 0, yaw = 0;
+  long long num_lidar_pts = -1;
+  bool contains(double px, double py, double pz) const;  // the README's inclusive test
+};
+
+struct Frame {
+  std::filesystem::path dir;
+  io::FrameCalib calib;
+  io::LidarCloud cloud;
+  std::vector<Box3> boxes;  // empty when the frame has no boxes.txt
+};
+
+// Reads calib.json, the lidar file it names (checking num_points) and boxes.txt if present.
+Frame load_frame(const std::filesystem::path& dir);
+
+// Pinhole cameras (K, T_cam_from_lidar, size) in calib order.
+template <class Scalar>
+std::vector<Camera<Pinhole<Scalar>>> pinhole_cameras(const io::FrameCalib& calib) {
+  std::vector<Camera<Pinhole<Scalar>>> cams;
+  for (const io::CameraCalib& c : calib.cameras) {
+    try {
+      cams.emplace_back(Pinhole<Scalar>::from_K(c.K.cast<Scalar>()),
+                        c.cam_from_lidar.cast<Scalar>(), c.size);
+    } catch (const Error& e) {
+      detail::fail("calib.json: cameras.", c.name, ": ", e.what());
+    }
+  }
+  return cams;
+}
+
+// Detections with where they came from, for summaries and pictures.
+struct DetectionSource {
+  std::string label;  // e.g. "CAM_FRONT mask 3 (box 17)" or "detections.json[12]"
+  int box_id = -1;    // derived masks: the box id in boxes.txt
+  std::string class_name;
+};
+
+struct DetectionSet {
+  std::vector<Detection> detections;  // grouped by camera (calib order), then by descending score
+  std::vector<DetectionSource> sources;
+  std::size_t skipped_unknown_class = 0;     // masks whose class is not in the class list
+  std::vector<std::string> skipped_classes;  // their class names (unique, sorted)
+  std::size_t skipped_empty = 0;             // masks without pixels
+  std::size_t skipped_low_score = 0;         // below --min-score
+};
+
+// Maps a dataset class name onto the class list: the name itself if listed, else the KITTI
+// table (Car, Van -> car; Truck -> truck; Tram -> bus; Pedestrian, Person_sitting ->
+// pedestrian; Cyclist -> bicycle), else nullopt (skipped and counted by the loaders).
+std::optional<int> map_class(const std::string& name, const ClassList& classes);
+
+// masks_derived/<camera>.png and .txt of every camera; score `score` for each mask (the
+// derived masks have none).
+DetectionSet load_derived_masks(const Frame& frame, const ClassList& classes, float score = 1.0f);
+
+// COCO-style results (a JSON list as detectron2 writes them): each entry names its camera by
+// "camera" (calib camera name) or "file_name" (the camera's image file), its class by
+// "category_id" (index into the class list) or "category"/"class_name" (a name, mapped with
+// map_class), a "score" and "segmentation": {"size": [h, w], "counts": string or list}.
+// Entries with score < min_score are dropped and counted. Detections are ordered by camera,
+// then by descending score (stable), the order the reference's FirstOwner rule expects.
+DetectionSet load_coco_detections(const std::filesystem::path& path, const Frame& frame,
+                                  const ClassList& classes, float min_score = 0.0f);
+
+}  // namespace mvp::tools

@@ -1,0 +1,59 @@
+#pragma once
+// PNG / JPEG reading and PNG writing for the mvp tool, over Debian's libstb (stb_image,
+// stb_image_write; headers in /usr/include/stb, link `stb`). Not part of the header-only
+// library: the core takes pixels and masks from the caller.
+//
+// Pixels are row-major, top row first, channels interleaved (grey; grey+alpha; RGB; RGBA), no
+// padding between rows. Every error throws mvp::Error naming the file: missing or unreadable
+// file, not a decodable image, a channel count outside 1..4, a pixel buffer that does not match
+// width * height * channels.
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "mvp/core/types.hpp"
+#include "mvp/io/atomic_file.hpp"
+
+namespace mvp::tools {
+
+struct Image8 {
+  int width = 0, height = 0, channels = 0;
+  std::vector<std::uint8_t> pixels;  // width * height * channels
+  ImageSize size() const { return {width, height}; }
+};
+
+// 16 bits per channel (16-bit PNGs, such as label images with more than 255 instances).
+struct Image16 {
+  int width = 0, height = 0, channels = 0;
+  std::vector<std::uint16_t> pixels;
+  ImageSize size() const { return {width, height}; }
+};
+
+// What the file stores, read from its header only.
+struct ImageInfo {
+  int width = 0, height = 0;
+  int channels = 0;          // stored channels, 1..4
+  int bits_per_channel = 8;  // 8 or 16
+};
+
+ImageInfo read_image_info(const std::filesystem::path& path);
+
+// channels = 0 keeps the stored channels; 1..4 converts (RGB -> grey uses stb's luma weights,
+// missing alpha is opaque). read_image reduces 16-bit files to 8 bits; read_image16 keeps
+// 16-bit values and scales 8-bit ones by 257 (stb's conversion).
+Image8 read_image(const std::filesystem::path& path, int channels = 0);
+Image16 read_image16(const std::filesystem::path& path, int channels = 0);
+
+// A single-channel 8- or 16-bit label image (an instance map: 0 background, v > 0 one
+// instance), values exactly as stored. Throws if the file has more than one channel, since a
+// colour conversion would silently merge or invent labels.
+Image16 read_label_image(const std::filesystem::path& path);
+
+// Writes an 8-bit PNG, atomically unless mode is direct (the bytes are encoded in memory first,
+// so a failed encode never touches the file).
+void write_png(const std::filesystem::path& path, const Image8& image,
+               io::WriteMode mode = io::WriteMode::atomic);
+// Into an open output file, for example one staged in an io::OutputTransaction.
+void write_png(io::AtomicFile& out, const Image8& image);
+
+}  // namespace mvp::tools

@@ -1,0 +1,52 @@
+#pragma once
+// The tool's bridge from run-time options (strategy and sampler names) to the compile-time
+// policies of mvp::VirtualPointGenerator: each combination is instantiated once here.
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "mvp/camera/camera.hpp"
+#include "mvp/camera/pinhole.hpp"
+#include "mvp/core/detection.hpp"
+#include "mvp/core/point_cloud.hpp"
+#include "mvp/generator/output.hpp"
+#include "mvp/sampling/given.hpp"
+
+namespace mvp::tools {
+
+inline const std::vector<std::string>& depth_strategy_names() {
+  static const std::vector<std::string> names{"nearest", "knn_idw", "bilinear", "foreground",
+                                              "foreground_bilinear"};
+  return names;
+}
+
+struct PipelineOptions {
+  std::string depth = "foreground";  // one of depth_strategy_names()
+  std::string sampler = "uniform";   // uniform | stratified (ignored when samples are given)
+  int points_per_mask = 50;
+  bool pad = false;  // pad small masks to points_per_mask (the reference does)
+  std::uint64_t seed = 0;
+  std::uint64_t sweep = 0;
+  bool parity = false;  // the reference preset (generator/parity.hpp)
+  int num_classes = 10;
+  double max_pixel_distance = std::numeric_limits<double>::infinity();
+};
+
+struct PipelineResult {
+  GeneratorOutput<float> out;
+  std::string depth, sampler, frustum, convention;  // what actually ran
+  double seconds = 0;                               // generation only
+};
+
+// Checks names and values (throws mvp::Error naming the option) without running anything.
+void validate(const PipelineOptions& options);
+
+// Runs the generator; `given` (may be null) replaces the sampler.
+void run_pipeline(const PipelineOptions& options, const PointCloudView& cloud,
+                  std::span<const Camera<Pinhole<float>>> cameras,
+                  std::span<const Detection> detections, const GivenSamples<float>* given,
+                  PipelineResult& result);
+
+}  // namespace mvp::tools
