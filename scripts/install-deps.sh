@@ -4,7 +4,7 @@
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
 packages=(cmake g++ make libeigen3-dev doctest-dev libbenchmark-dev nlohmann-json3-dev
-          libstb-dev libnanoflann-dev python3-numpy)
+          libstb-dev zlib1g-dev libnanoflann-dev python3-numpy)
 if [ "${MVP_WITH_PCL:-0}" = 1 ]; then packages+=(libpcl-dev); fi
 missing=()
 for p in "${packages[@]}"; do

@@ -5,13 +5,15 @@ if(NOT TARGET mvp::io)
 endif()
 find_path(MVP_STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 find_library(MVP_STB_LIBRARY stb REQUIRED)
+find_package(ZLIB REQUIRED)  # PNG writing
+find_package(Threads REQUIRED)  # pictures are drawn in parallel
 
 file(GLOB _mvp_tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mvp/*.cpp)
 list(FILTER _mvp_tool_sources EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(mvp_tool_lib STATIC ${_mvp_tool_sources})
 target_include_directories(mvp_tool_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mvp)
 target_include_directories(mvp_tool_lib SYSTEM PRIVATE ${MVP_STB_INCLUDE_DIR})
-target_link_libraries(mvp_tool_lib PUBLIC mvp::io PRIVATE ${MVP_STB_LIBRARY})
+target_link_libraries(mvp_tool_lib PUBLIC mvp::io Threads::Threads PRIVATE ${MVP_STB_LIBRARY} ZLIB::ZLIB)
 mvp_target_warnings(mvp_tool_lib)
 
 add_executable(mvp_cli mvp/main.cpp)

@@ -73,7 +73,9 @@ int cmd_demo(int argc, char** argv) {
     const ClassList classes;
     PictureInputs pics{{},      demo.calib, cloud,     demo.cameras, demo.detections,
                        classes, result.out, demo.boxes};
-    stage_pictures(tx, out_dir, pics);
+    PictureOptions picture_options;
+    picture_options.bev_up = BevUp::plus_y;  // the scene's lidar frame is nuScenes-like: y forward
+    stage_pictures(tx, out_dir, pics, picture_options);
     OrderedJson params = {{"command", "demo"},
                           {"scene_seed", dopt.seed},
                           {"mask_dilation_px", dopt.mask_dilation_px},

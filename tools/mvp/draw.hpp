@@ -14,7 +14,9 @@
 //   - the outline of every mask (mask pixels within `outline` pixels, Chebyshev distance, of a
 //     pixel outside the mask or the image) in its class colour, lowest score first,
 //   - the camera's virtual points as rings in their detection's class colour,
-//   - per mask a label "class score" at the top-left of its bounding box,
+//   - per mask a label "class score" at the left edge of its bounding box: above it, else
+//     inside its top, else below it, whichever first overlaps no other label and no legend
+//     (best score placed first); labels with no free place are left out,
 //   - a header (camera name and counts) and a depth legend (colour bar with metres).
 //
 // Bird's-eye view (bev.png, bev_size_px square): the lidar frame seen from above (+z towards
@@ -39,9 +41,9 @@
 // parallel encoding does not change any byte).
 //
 // Cost (docs/bench/draw.md): drawing the 6 nuScenes cameras and the bird's-eye view takes about
-// 0.25 s of CPU, most of it decoding the JPEGs; encoding the PNGs (stb) costs about 0.28 s per
-// 1600x900 picture, so stage_pictures draws and encodes the pictures on up to `threads`
-// threads. Each call allocates its pictures; this is output code, not the per-sweep path.
+// 0.3 s of one core, half of it decoding the JPEGs; encoding a 1600x900 PNG (stb) takes another
+// 0.3 s, so stage_pictures draws and encodes the pictures on up to `threads` threads. Each call
+// allocates its pictures; this is output code, not the per-sweep path.
 //
 // Errors throw mvp::Error: an image file that exists but cannot be decoded, or whose size
 // differs from calib.json (the message names the file); camera counts or sizes that differ

@@ -1,6 +1,6 @@
 #pragma once
-// PNG / JPEG reading and PNG writing for the mvp tool, over Debian's libstb (stb_image,
-// stb_image_write; headers in /usr/include/stb, link `stb`). Not part of the header-only
+// PNG / JPEG reading and PNG writing for the mvp tool: reading over Debian's libstb (stb_image;
+// headers in /usr/include/stb, link `stb`), writing with zlib. Not part of the header-only
 // library: the core takes pixels and masks from the caller.
 //
 // Pixels are row-major, top row first, channels interleaved (grey; grey+alpha; RGB; RGBA), no

@@ -49,7 +49,9 @@ class Pinhole {
       return std::nullopt;
     const Scalar inv_z = Scalar(1) / p_cam.z();
     const Vec2 uv(fx_ * p_cam.x() * inv_z + cx_, fy_ * p_cam.y() * inv_z + cy_);
-    if (!std::isfinite(uv.x()) || !std::isfinite(uv.y())) return std::nullopt;
+    // u * 0 + v * 0 is NaN exactly when u or v is NaN or inf: one test instead of two
+    // isfinite branches in the hot loop of project_points.
+    if (!(uv.x() * Scalar(0) + uv.y() * Scalar(0) == Scalar(0))) return std::nullopt;
     return uv;
   }
 

@@ -102,8 +102,8 @@ std::size_t project_points(const PointCloudView& cloud, std::span<const Camera<M
     ProjectionBuffer<Scalar>& buf = out[c];
     buf.reserve(n);
     ProjectedPoint<Scalar>* dst = buf.storage_.data();
-    const Mat3<Scalar> R = cam.cam_from_lidar.rotation();
-    const Vec3<Scalar> t = cam.cam_from_lidar.translation();
+    // A local copy: stores into dst could otherwise alias the transform and force reloads.
+    const Rigid3<Scalar> cam_from_lidar = cam.cam_from_lidar;
     std::size_t count = 0, rejected = 0, bad = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const float* p = base + i * ps;
@@ -112,13 +112,17 @@ std::size_t project_points(const PointCloudView& cloud, std::span<const Camera<M
         ++bad;
         continue;
       }
-      const Vec3<Scalar> p_cam = R * Vec3<Scalar>(Scalar(x), Scalar(y), Scalar(z)) + t;
-      // Every convention needs z > 0; testing it first spares models with expensive
-      // projections (fisheye: atan2) the half of the sweep behind the camera.
-      if (!(p_cam.z() > 0)) {
+      const Vec3<Scalar> p_lidar{Scalar(x), Scalar(y), Scalar(z)};
+      // Every convention needs depth z > 0: computing and testing it before x and y spares
+      // the half of the sweep behind each camera the rest of the transform and the model
+      // (for the fisheye, an atan2).
+      const Scalar depth = cam_from_lidar.apply_row(2, p_lidar);
+      if (!(depth > 0)) {
         ++rejected;
         continue;
       }
+      const Vec3<Scalar> p_cam(cam_from_lidar.apply_row(0, p_lidar),
+                               cam_from_lidar.apply_row(1, p_lidar), depth);
       const auto uv = cam.model.project(p_cam);
       if (!uv) {
         ++rejected;

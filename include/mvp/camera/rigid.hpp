@@ -93,7 +93,13 @@ class Rigid3 {
   // p_b = b_from_a * p_a.
   template <class Derived>
   Vec3 operator*(const Eigen::MatrixBase<Derived>& p_a) const {
-    return rotation_ * p_a.template cast<Scalar>() + translation_;
+    const Vec3 p = p_a.template cast<Scalar>();
+    return Vec3(apply_row(0, p), apply_row(1, p), apply_row(2, p));
+  }
+  // Row i of b_from_a * p_a. Batch code (project_points) computes the depth row alone first;
+  // both go through this one expression so that they agree to the last bit.
+  Scalar apply_row(int i, const Vec3& p_a) const {
+    return rotation_.row(i).dot(p_a) + translation_(i);
   }
 
   template <class Scalar2>

@@ -1,0 +1,214 @@
+// End-to-end virtual point generation for one sweep (projection, frustums, painting, grids,
+// sampling, depth completion, unprojection), for every depth strategy, on
+//   * the nuScenes frame of ../shared/data (34,688 points, 6 cameras, its derived masks),
+//   * the built-in synthetic scene (include/mvp/sim: ~28k points, 6 cameras, ~80 masks),
+// tau = 50 samples per mask, float, one thread, warm workspace. The counter allocs/sweep counts
+// every operator new during the timed sweeps (it must be 0).
+//
+// BM_reference_dense is the reference implementation's algorithm written in C++: the dense
+// distance matrix between every virtual sample and every valid projection of all cameras (what
+// costs the PyTorch code ~1 s and 1.5 GB on a CPU), to compare with in the same run.
+#include <benchmark/benchmark.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <new>
+#include <vector>
+
+#include "demo_scene.hpp"
+#include "frame.hpp"
+#include "mvp/completion/bilinear.hpp"
+#include "mvp/completion/foreground.hpp"
+#include "mvp/completion/knn_idw.hpp"
+#include "mvp/completion/nearest.hpp"
+#include "mvp/generator/generator.hpp"
+#include "mvp/generator/parity.hpp"
+#include "mvp/sampling/stratified.hpp"
+#include "mvp/sampling/uniform.hpp"
+
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::atomic<std::size_t> g_allocations{0};
+}
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+namespace {
+
+using Model = mvp::Pinholef;
+
+struct Input {
+  std::vector<float> cloud;
+  std::size_t fields = 0;
+  std::vector<mvp::Camera<Model>> cameras;
+  std::vector<mvp::Detection> detections;
+  mvp::PointCloudView view() const {
+    return mvp::PointCloudView::interleaved(cloud.data(), cloud.size() / fields, fields);
+  }
+};
+
+const Input& nuscenes() {
+  static const Input in = [] {
+    const char* env = std::getenv("MVP_DATA_DIR");
+    const std::filesystem::path dir = std::filesystem::path(env ? env : MVP_DATA_DIR) / "nuscenes" /
+                                      "ca9a282c9e77460f8360f564131a8af5";
+    const auto frame = mvp::tools::load_frame(dir);
+    Input i;
+    i.cloud = frame.cloud.data;
+    i.fields = frame.cloud.num_fields;
+    i.cameras = mvp::tools::pinhole_cameras<float>(frame.calib);
+    i.detections = mvp::tools::load_derived_masks(frame, mvp::ClassList()).detections;
+    return i;
+  }();
+  return in;
+}
+
+const Input& synthetic() {
+  static const Input in = [] {
+    const auto demo = mvp::tools::make_demo_scene({});
+    Input i;
+    const auto v = demo.cloud_view();
+    i.fields = v.num_fields();
+    for (std::size_t p = 0; p < v.size(); ++p)
+      for (std::size_t f = 0; f < i.fields; ++f) i.cloud.push_back(v.field(p, f));
+    i.cameras = demo.cameras;
+    i.detections = demo.detections;
+    return i;
+  }();
+  return in;
+}
+
+template <class Generator>
+void run(benchmark::State& state, const Input& in, const Generator& gen) {
+  mvp::GeneratorWorkspace<float> ws;
+  mvp::GeneratorOutput<float> out;
+  const auto cloud = in.view();
+  gen.generate(cloud, in.cameras, in.detections, ws, out);  // warm-up
+  const std::size_t allocs_before = g_allocations.load();
+  std::size_t sweeps = 0;
+  for (auto _ : state) {
+    gen.generate(cloud, in.cameras, in.detections, ws, out);
+    benchmark::DoNotOptimize(out.virtual_points.data());
+    ++sweeps;
+  }
+  state.counters["allocs/sweep"] =
+      double(g_allocations.load() - allocs_before) / double(std::max<std::size_t>(sweeps, 1));
+  state.counters["virtual"] = double(out.virtual_points.size());
+  state.counters["masks"] = double(in.detections.size());
+  state.counters["points"] = double(cloud.size());
+  state.SetItemsProcessed(std::int64_t(sweeps) * std::int64_t(out.totals.samples));
+}
+
+template <class Completion>
+void BM_generate(benchmark::State& state, const Input& (*input)()) {
+  const mvp::VirtualPointGenerator<Model, mvp::UniformSampler, Completion> gen(
+      mvp::UniformSampler(50, false), Completion{}, {});
+  run(state, input(), gen);
+}
+
+void BM_nearest(benchmark::State& s, const Input& (*in)()) {
+  BM_generate<mvp::NearestDepth>(s, in);
+}
+void BM_knn_idw(benchmark::State& s, const Input& (*in)()) {
+  BM_generate<mvp::KnnInverseDistance>(s, in);
+}
+void BM_bilinear(benchmark::State& s, const Input& (*in)()) {
+  BM_generate<mvp::BilinearDepth>(s, in);
+}
+void BM_foreground(benchmark::State& s, const Input& (*in)()) {
+  BM_generate<mvp::ForegroundNearest>(s, in);
+}
+void BM_foreground_bilinear(benchmark::State& s, const Input& (*in)()) {
+  BM_generate<mvp::ForegroundBilinear>(s, in);
+}
+
+void BM_generate_parity(benchmark::State& state, const Input& (*input)()) {
+  run(state, input(), mvp::make_parity_generator<Model>(0, 50));
+}
+
+void BM_generate_stratified(benchmark::State& state, const Input& (*input)()) {
+  const mvp::VirtualPointGenerator<Model, mvp::StratifiedSampler, mvp::NearestDepth> gen(
+      mvp::StratifiedSampler(50), {}, {});
+  run(state, input(), gen);
+}
+
+// The reference algorithm (virtual_gen.py add_virtual_mask) on the same inputs, brute force:
+// every sample against every valid projection of all cameras, instance-offset coordinates.
+void BM_reference_dense(benchmark::State& state, const Input& (*input)()) {
+  const Input& in = input();
+  const auto cloud = in.view();
+  std::vector<mvp::ProjectionBuffer<float>> proj;
+  mvp::project_points<mvp::ReferencePixels>(cloud, in.cameras, proj);
+  // Real points: (floor u, floor v, instance * 1e4) of owned projections; samples likewise.
+  struct P3 {
+    float x, y, id;
+    std::int32_t index;
+  };
+  std::vector<P3> real, virt;
+  for (std::size_t c = 0; c < in.cameras.size(); ++c)
+    for (const auto& p : proj[c].points()) {
+      const int x = int(std::floor(p.u)), y = int(std::floor(p.v));
+      for (std::size_t d = 0; d < in.detections.size(); ++d)
+        if (in.detections[d].camera == int(c) && in.detections[d].mask.contains(x, y)) {
+          real.push_back({float(x), float(y), float(d + 1) * 1e4f, p.index});
+          break;
+        }
+    }
+  mvp::SplitMix64 rng(1);
+  for (std::size_t d = 0; d < in.detections.size(); ++d) {
+    const auto& m = in.detections[d].mask;
+    for (int k = 0; k < 50; ++k) {
+      const auto [x, y] = m.pixel(rng.uniform_below(std::uint32_t(m.num_pixels())));
+      virt.push_back({float(x), float(y), float(d + 1) * 1e4f, -1});
+    }
+  }
+  std::vector<float> dist(virt.size() * real.size());  // the dense tensor
+  std::vector<std::int32_t> nearest(virt.size());
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < virt.size(); ++i)
+      for (std::size_t j = 0; j < real.size(); ++j) {
+        const float dx = virt[i].x - real[j].x, dy = virt[i].y - real[j].y,
+                    dz = virt[i].id - real[j].id;
+        dist[i * real.size() + j] = std::sqrt(dx * dx + dy * dy + dz * dz);
+      }
+    for (std::size_t i = 0; i < virt.size(); ++i) {
+      const float* row = dist.data() + i * real.size();
+      std::size_t best = 0;
+      for (std::size_t j = 1; j < real.size(); ++j)
+        if (row[j] < row[best]) best = j;
+      nearest[i] = real.size() && row[best] < 3000 ? real[best].index : -1;
+    }
+    benchmark::DoNotOptimize(nearest.data());
+  }
+  state.counters["samples"] = double(virt.size());
+  state.counters["real"] = double(real.size());
+  state.counters["tensor_MB"] = double(dist.size() * sizeof(float)) / 1e6;
+}
+
+}  // namespace
+
+#define MVP_BENCH_ALL(input)                                                               \
+  BENCHMARK_CAPTURE(BM_nearest, input, &input)->Unit(benchmark::kMicrosecond);             \
+  BENCHMARK_CAPTURE(BM_knn_idw, input, &input)->Unit(benchmark::kMicrosecond);             \
+  BENCHMARK_CAPTURE(BM_bilinear, input, &input)->Unit(benchmark::kMicrosecond);            \
+  BENCHMARK_CAPTURE(BM_foreground, input, &input)->Unit(benchmark::kMicrosecond);          \
+  BENCHMARK_CAPTURE(BM_foreground_bilinear, input, &input)->Unit(benchmark::kMicrosecond); \
+  BENCHMARK_CAPTURE(BM_generate_stratified, input, &input)->Unit(benchmark::kMicrosecond); \
+  BENCHMARK_CAPTURE(BM_generate_parity, input, &input)->Unit(benchmark::kMicrosecond);     \
+  BENCHMARK_CAPTURE(BM_reference_dense, input, &input)->Unit(benchmark::kMillisecond)
+
+MVP_BENCH_ALL(nuscenes);
+MVP_BENCH_ALL(synthetic);
+
+BENCHMARK_MAIN();
