@@ -1,7 +1,21 @@
-# A project that uses an installed mvp through find_package (CI builds it against the install
-# prefix to prove the package works).
+# A project that uses mvp the three supported ways; CI builds each:
+#   -DMVP_CONSUME=package       find_package(mvp) from an install prefix (CMAKE_PREFIX_PATH)
+#   -DMVP_CONSUME=subdirectory  add_subdirectory(MVP_SOURCE_DIR)
+#   -DMVP_CONSUME=fetchcontent  FetchContent with SOURCE_DIR = MVP_SOURCE_DIR
 cmake_minimum_required(VERSION 3.21)
 project(mvp_consumer LANGUAGES CXX)
-find_package(mvp 0.1 CONFIG REQUIRED)
+set(MVP_CONSUME "package" CACHE STRING "package, subdirectory or fetchcontent")
+set(MVP_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../.." CACHE PATH "mvp source tree")
+if(MVP_CONSUME STREQUAL "package")
+  find_package(mvp 0.1 CONFIG REQUIRED)
+elseif(MVP_CONSUME STREQUAL "subdirectory")
+  add_subdirectory(${MVP_SOURCE_DIR} mvp-build)
+elseif(MVP_CONSUME STREQUAL "fetchcontent")
+  include(FetchContent)
+  FetchContent_Declare(mvp SOURCE_DIR ${MVP_SOURCE_DIR})
+  FetchContent_MakeAvailable(mvp)
+else()
+  message(FATAL_ERROR "MVP_CONSUME = ${MVP_CONSUME} (package, subdirectory or fetchcontent)")
+endif()
 add_executable(consumer ../readme_example.cpp)
 target_link_libraries(consumer PRIVATE mvp::mvp)

@@ -18,6 +18,7 @@ const std::vector<OptionSpec>& eval_options() {
   static const std::vector<OptionSpec> specs = {
       {"frame", "DIR", "frame directory with boxes.txt and masks_derived/"},
       {"demo", "", "evaluate on the built-in synthetic scene instead (also against exact depth)"},
+      {"dilate", "PX", "with --demo: grow the exact masks by PX pixels (segmentation that bleeds)"},
       {"strategies", "LIST", "comma-separated depth strategies (default: all)"},
       {"seed", "S", "seed of the hidden-point draw (default 0)"},
       {"hide", "FRACTION", "share of each object's points hidden (default 0.8)"},
@@ -128,11 +129,14 @@ int cmd_eval_depth(int argc, char** argv) {
                      {"hide_fraction", st.hide_fraction},
                      {"min_points", st.min_points}};
   if (demo) {
-    const DemoScene scene = make_demo_scene(DemoOptions{});
+    DemoOptions dopt;
+    dopt.mask_dilation_px = int(args.integer_or("dilate", 0, 0, 64));
+    const DemoScene scene = make_demo_scene(dopt);
     const auto report = evaluate_hidden_points(scene.cloud_view(), scene.cameras, scene.detections,
                                                scene.objects, st);
     print_report("demo scene", report);
     out["source"] = "demo";
+    out["mask_dilation_px"] = dopt.mask_dilation_px;
     out["hidden_points"] = report_json(report);
     // Against the exact rendered depth, with ordinary uniform sampling.
     OrderedJson exact = OrderedJson::array();

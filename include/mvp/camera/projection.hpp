@@ -41,6 +41,15 @@ struct CameraProjectionStats {
 };
 
 template <class Scalar>
+class ProjectionBuffer;
+
+namespace detail {
+template <PixelConvention Convention, bool CheckFinite, CameraModel M>
+void project_camera(const PointCloudView& cloud, const Camera<M>& cam,
+                    ProjectionBuffer<typename M::Scalar>& buf);
+}  // namespace detail
+
+template <class Scalar>
 class ProjectionBuffer {
  public:
   std::span<const ProjectedPoint<Scalar>> points() const { return {storage_.data(), count_}; }
@@ -56,9 +65,9 @@ class ProjectionBuffer {
   }
 
  private:
-  template <PixelConvention, CameraModel M>
-  friend std::size_t project_points(const PointCloudView&, std::span<const Camera<M>>,
-                                    std::span<ProjectionBuffer<typename M::Scalar>>);
+  template <PixelConvention, bool, CameraModel M>
+  friend void detail::project_camera(const PointCloudView&, const Camera<M>&,
+                                     ProjectionBuffer<typename M::Scalar>&);
   std::vector<ProjectedPoint<Scalar>> storage_;
   std::size_t count_ = 0;
   CameraProjectionStats stats_;
@@ -72,6 +81,57 @@ inline bool all_finite(float x, float y, float z) {
   return (x * 0.f + y * 0.f + z * 0.f) == 0.f;
 }
 
+// Camera `cam`'s in-image projections of `cloud` into `buf`. With CheckFinite, non-finite
+// points are skipped first (and left out of the camera's statistics); without it the cloud must
+// hold none (project_points counts them beforehand).
+template <PixelConvention Convention, bool CheckFinite, CameraModel M>
+void project_camera(const PointCloudView& cloud, const Camera<M>& cam,
+                    ProjectionBuffer<typename M::Scalar>& buf) {
+  using Scalar = typename M::Scalar;
+  const std::size_t n = cloud.size();
+  const std::size_t ps = cloud.point_stride(), fs = cloud.field_stride();
+  const float* base = cloud.data();
+  buf.reserve(n);
+  ProjectedPoint<Scalar>* dst = buf.storage_.data();
+  // A local copy: stores into dst could otherwise alias the transform and force reloads.
+  const Rigid3<Scalar> cam_from_lidar = cam.cam_from_lidar;
+  std::size_t count = 0, rejected = 0, bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* p = base + i * ps;
+    const float x = p[0], y = p[fs], z = p[2 * fs];
+    if constexpr (CheckFinite) {
+      if (!all_finite(x, y, z)) {
+        ++bad;
+        continue;
+      }
+    }
+    const Vec3<Scalar> p_lidar{Scalar(x), Scalar(y), Scalar(z)};
+    // Every convention needs depth z > 0: computing and testing it before x and y spares the
+    // half of the sweep behind each camera the rest of the transform and the model (for the
+    // fisheye, an atan2).
+    const Scalar depth = cam_from_lidar.apply_row(2, p_lidar);
+    if (!(depth > 0)) {
+      ++rejected;
+      continue;
+    }
+    const Vec3<Scalar> p_cam(cam_from_lidar.apply_row(0, p_lidar),
+                             cam_from_lidar.apply_row(1, p_lidar), depth);
+    const auto uv = cam.model.project(p_cam);
+    if (!uv) {
+      ++rejected;
+      continue;
+    }
+    const Scalar u = uv->x(), v = uv->y();
+    // Branch-free append: always write, advance only when kept (capacity n suffices).
+    dst[count] = ProjectedPoint<Scalar>{static_cast<PointIndex>(i), u, v, p_cam.z()};
+    count += static_cast<std::size_t>(in_image<Convention>(u, v, cam.size));
+  }
+  buf.count_ = count;
+  buf.stats_.in_image = count;
+  buf.stats_.rejected_by_model = rejected;
+  buf.stats_.outside_image = n - bad - rejected - count;
+}
+
 }  // namespace detail
 
 // Projects `cloud` into every camera; out[c] receives camera c's in-image projections.
@@ -80,64 +140,24 @@ inline bool all_finite(float x, float y, float z) {
 template <PixelConvention Convention = StandardPixels, CameraModel M>
 std::size_t project_points(const PointCloudView& cloud, std::span<const Camera<M>> cameras,
                            std::span<ProjectionBuffer<typename M::Scalar>> out) {
-  using Scalar = typename M::Scalar;
   if (out.size() != cameras.size())
     detail::fail("project_points: ", out.size(), " output buffers for ", cameras.size(),
                  " cameras");
   const std::size_t n = cloud.size();
   const std::size_t ps = cloud.point_stride(), fs = cloud.field_stride();
   const float* base = cloud.data();
-
+  // One pass counts the non-finite points; the common case of a clean sweep then runs a loop
+  // without the per-camera finiteness test.
   std::size_t non_finite = 0;
-  if (cameras.empty()) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const float* p = base + i * ps;
-      non_finite += !detail::all_finite(p[0], p[fs], p[2 * fs]);
-    }
-    return non_finite;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* p = base + i * ps;
+    non_finite += !detail::all_finite(p[0], p[fs], p[2 * fs]);
   }
-
   for (std::size_t c = 0; c < cameras.size(); ++c) {
-    const Camera<M>& cam = cameras[c];
-    ProjectionBuffer<Scalar>& buf = out[c];
-    buf.reserve(n);
-    ProjectedPoint<Scalar>* dst = buf.storage_.data();
-    // A local copy: stores into dst could otherwise alias the transform and force reloads.
-    const Rigid3<Scalar> cam_from_lidar = cam.cam_from_lidar;
-    std::size_t count = 0, rejected = 0, bad = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const float* p = base + i * ps;
-      const float x = p[0], y = p[fs], z = p[2 * fs];
-      if (!detail::all_finite(x, y, z)) {
-        ++bad;
-        continue;
-      }
-      const Vec3<Scalar> p_lidar{Scalar(x), Scalar(y), Scalar(z)};
-      // Every convention needs depth z > 0: computing and testing it before x and y spares
-      // the half of the sweep behind each camera the rest of the transform and the model
-      // (for the fisheye, an atan2).
-      const Scalar depth = cam_from_lidar.apply_row(2, p_lidar);
-      if (!(depth > 0)) {
-        ++rejected;
-        continue;
-      }
-      const Vec3<Scalar> p_cam(cam_from_lidar.apply_row(0, p_lidar),
-                               cam_from_lidar.apply_row(1, p_lidar), depth);
-      const auto uv = cam.model.project(p_cam);
-      if (!uv) {
-        ++rejected;
-        continue;
-      }
-      const Scalar u = uv->x(), v = uv->y();
-      // Branch-free append: always write, advance only when kept (capacity n suffices).
-      dst[count] = ProjectedPoint<Scalar>{static_cast<PointIndex>(i), u, v, p_cam.z()};
-      count += static_cast<std::size_t>(in_image<Convention>(u, v, cam.size));
-    }
-    buf.count_ = count;
-    buf.stats_.in_image = count;
-    buf.stats_.rejected_by_model = rejected;
-    buf.stats_.outside_image = n - bad - rejected - count;
-    if (c == 0) non_finite = bad;
+    if (non_finite == 0)
+      detail::project_camera<Convention, false>(cloud, cameras[c], out[c]);
+    else
+      detail::project_camera<Convention, true>(cloud, cameras[c], out[c]);
   }
   return non_finite;
 }

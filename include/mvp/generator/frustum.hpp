@@ -8,45 +8,27 @@
 //               score, so this is the highest-scoring one). Across cameras each projection is
 //               handled independently.
 //
-//   F::assign(x, y, detections, order, f) calls f(k) for the k-th entry of `order` (the camera's
-//   detection indices in list order) whose mask contains pixel (x, y), in increasing k.
+//   F::exclusive  false: every containing mask; true: the first in list order. The generator
+//                 implements the rule (generator.hpp, build_frustums).
 #include <concepts>
-#include <cstdint>
-#include <span>
 #include <string_view>
-
-#include "mvp/core/detection.hpp"
 
 namespace mvp {
 
 struct AllMasks {
   static constexpr std::string_view name = "all_masks";
-  template <class F>
-  static void assign(int x, int y, std::span<const Detection> detections,
-                     std::span<const std::uint32_t> order, F&& f) {
-    for (std::size_t k = 0; k < order.size(); ++k)
-      if (detections[order[k]].mask.contains(x, y)) f(k);
-  }
+  static constexpr bool exclusive = false;
 };
 
 struct FirstOwner {
   static constexpr std::string_view name = "first_owner";
-  template <class F>
-  static void assign(int x, int y, std::span<const Detection> detections,
-                     std::span<const std::uint32_t> order, F&& f) {
-    for (std::size_t k = 0; k < order.size(); ++k)
-      if (detections[order[k]].mask.contains(x, y)) {
-        f(k);
-        return;
-      }
-  }
+  static constexpr bool exclusive = true;
 };
 
 template <class F>
-concept FrustumPolicy = requires(int x, std::span<const Detection> d,
-                                 std::span<const std::uint32_t> o) {
+concept FrustumPolicy = requires {
   { F::name } -> std::convertible_to<std::string_view>;
-  F::assign(x, x, d, o, [](std::size_t) {});
+  { F::exclusive } -> std::convertible_to<bool>;
 };
 static_assert(FrustumPolicy<AllMasks>);
 static_assert(FrustumPolicy<FirstOwner>);

@@ -64,8 +64,10 @@ struct GeneratorWorkspace {
   std::vector<ProjectionBuffer<Scalar>> projections;  // one per camera
   std::vector<std::uint32_t> detection_order;  // detection indices grouped by camera (stable)
   std::vector<std::size_t> camera_offsets;     // cameras + 1
-  std::vector<std::uint32_t> membership_det;   // (local detection, projection) pairs
-  std::vector<std::uint32_t> membership_proj;
+  std::vector<std::pair<int, int>> pixels;     // per projection: (floor(u), floor(v))
+  std::vector<std::size_t> cell_start;         // projections bucketed by 32 px image cells
+  std::vector<std::uint32_t> cell_items;
+  std::vector<std::uint8_t> owned;             // exclusive frustums: projection taken
   std::vector<std::size_t> frustum_offsets;    // per local detection, into frustum_members
   std::vector<std::uint32_t> frustum_members;  // projection indices, ascending per detection
   std::vector<std::size_t> cursor;             // counting-sort fill positions
@@ -114,7 +116,6 @@ class VirtualPointGenerator {
     const std::size_t K1 = static_cast<std::size_t>(num_classes) + 1;
     out.num_classes = num_classes;
     out.virtual_points.clear();
-    out.virtual_features.clear();
     out.painted_index.clear();
     out.painted_features.clear();
     out.detection_stats.assign(detections.size(), DetectionStats{});
@@ -156,47 +157,74 @@ class VirtualPointGenerator {
                                                  ws.camera_offsets[c + 1] - ws.camera_offsets[c]);
       if (order.empty()) continue;
       const ProjectionBuffer<Scalar>& proj = ws.projections[c];
-      build_frustums(proj, detections, order, ws);
+      build_frustums(proj, cameras[c].size, detections, order, ws);
       paint(proj, detections, order, ws, K1);
-      generate_camera(c, cameras[c], proj, detections, order, centre, sweep, ws, out, K1);
+      generate_camera(c, cameras[c], proj, detections, order, centre, sweep, ws, out);
     }
     finish_painting(cloud.size(), detections, ws, out, K1);
+    // The semantic feature of every virtual point, one-hot(class) || score, in one pass.
+    out.virtual_features.assign(out.virtual_points.size() * K1, 0.f);
+    for (std::size_t i = 0; i < out.virtual_points.size(); ++i) {
+      const Detection& d = detections[static_cast<std::size_t>(out.virtual_points[i].detection)];
+      out.virtual_features[i * K1 + static_cast<std::size_t>(d.class_id)] = 1.f;
+      out.virtual_features[i * K1 + K1 - 1] = d.score;
+    }
   }
 
  private:
-  // Frustum memberships of one camera: CSR over the camera's local detections, projection
-  // indices ascending (= ascending point index) inside each.
-  static void build_frustums(const ProjectionBuffer<Scalar>& proj,
+  // Frustum memberships of one camera: CSR over the camera's local detections (list order),
+  // projection indices ascending (= ascending point index) inside each. The projections are
+  // bucketed into 32 x 32 pixel cells first (counting sort), so that each mask visits only the
+  // projections of the cells its bounding box overlaps instead of every projection testing
+  // every mask. Under an exclusive policy (FirstOwner) masks are visited in list order and a
+  // projection joins the first mask that contains it.
+  static void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
                              std::span<const Detection> detections,
                              std::span<const std::uint32_t> order, GeneratorWorkspace<Scalar>& ws) {
-    ws.membership_det.clear();
-    ws.membership_proj.clear();
-    // Bounding box of all masks of this camera: most projections fall outside every mask.
-    PixelBox any{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(),
-                 std::numeric_limits<int>::min(), std::numeric_limits<int>::min()};
-    for (const std::uint32_t i : order) {
-      const PixelBox b = detections[i].mask.box();
-      if (b.empty()) continue;
-      any = {std::min(any.x0, b.x0), std::min(any.y0, b.y0), std::max(any.x1, b.x1),
-             std::max(any.y1, b.y1)};
+    constexpr int shift = 5;  // 32-pixel cells
+    const int cols = (size.width + (1 << shift) - 1) >> shift;
+    const int rows = (size.height + (1 << shift) - 1) >> shift;
+    const std::size_t n = proj.size();
+    ws.cell_start.assign(static_cast<std::size_t>(cols) * static_cast<std::size_t>(rows) + 1, 0);
+    ws.pixels.resize(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const int x = pixel_of(proj[j].u), y = pixel_of(proj[j].v);  // in the image
+      ws.pixels[j] = {x, y};
+      ws.cell_start[static_cast<std::size_t>((y >> shift) * cols + (x >> shift)) + 1]++;
     }
-    for (std::size_t j = 0; j < proj.size(); ++j) {
-      const int x = pixel_of(proj[j].u), y = pixel_of(proj[j].v);
-      if (!any.contains(x, y)) continue;
-      Frustum::assign(x, y, detections, order, [&](std::size_t k) {
-        ws.membership_det.push_back(static_cast<std::uint32_t>(k));
-        ws.membership_proj.push_back(static_cast<std::uint32_t>(j));
-      });
+    for (std::size_t c = 1; c < ws.cell_start.size(); ++c) ws.cell_start[c] += ws.cell_start[c - 1];
+    ws.cursor.assign(ws.cell_start.begin(), ws.cell_start.end() - 1);
+    ws.cell_items.resize(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const auto [x, y] = ws.pixels[j];
+      ws.cell_items[ws.cursor[static_cast<std::size_t>((y >> shift) * cols + (x >> shift))]++] =
+          static_cast<std::uint32_t>(j);
     }
-    ws.frustum_offsets.assign(order.size() + 1, 0);
-    for (const std::uint32_t k : ws.membership_det) ws.frustum_offsets[k + 1]++;
-    for (std::size_t k = 0; k < order.size(); ++k)
-      ws.frustum_offsets[k + 1] += ws.frustum_offsets[k];
-    ws.frustum_members.resize(ws.membership_det.size());
-    // Stable fill: memberships come in increasing projection index.
-    ws.cursor.assign(ws.frustum_offsets.begin(), ws.frustum_offsets.end() - 1);
-    for (std::size_t m = 0; m < ws.membership_det.size(); ++m)
-      ws.frustum_members[ws.cursor[ws.membership_det[m]]++] = ws.membership_proj[m];
+    if constexpr (Frustum::exclusive) ws.owned.assign(n, 0);
+
+    ws.frustum_offsets.resize(order.size() + 1);
+    ws.frustum_members.clear();
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      ws.frustum_offsets[k] = ws.frustum_members.size();
+      const InstanceMask& mask = detections[order[k]].mask;
+      const PixelBox box = mask.box();
+      if (box.empty()) continue;
+      for (int cy = box.y0 >> shift; cy <= (box.y1 - 1) >> shift; ++cy)
+        for (int cx = box.x0 >> shift; cx <= (box.x1 - 1) >> shift; ++cx) {
+          const auto cell = static_cast<std::size_t>(cy * cols + cx);
+          for (std::size_t i = ws.cell_start[cell]; i < ws.cell_start[cell + 1]; ++i) {
+            const std::uint32_t j = ws.cell_items[i];
+            if constexpr (Frustum::exclusive)
+              if (ws.owned[j]) continue;
+            if (!mask.contains(ws.pixels[j].first, ws.pixels[j].second)) continue;
+            ws.frustum_members.push_back(j);
+            if constexpr (Frustum::exclusive) ws.owned[j] = 1;
+          }
+        }
+      std::sort(ws.frustum_members.begin() + static_cast<long>(ws.frustum_offsets[k]),
+                ws.frustum_members.end());
+    }
+    ws.frustum_offsets[order.size()] = ws.frustum_members.size();
   }
 
   void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
@@ -256,8 +284,7 @@ class VirtualPointGenerator {
   void generate_camera(std::size_t c, const CameraType& camera,
                        const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
                        std::span<const std::uint32_t> order, Scalar centre, std::uint64_t sweep,
-                       GeneratorWorkspace<Scalar>& ws, GeneratorOutput<Scalar>& out,
-                       std::size_t K1) const {
+                       GeneratorWorkspace<Scalar>& ws, GeneratorOutput<Scalar>& out) const {
     const Rigid3<Scalar> lidar_from_cam = camera.cam_from_lidar.inverse();
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::uint32_t det = order[k];
@@ -308,10 +335,6 @@ class VirtualPointGenerator {
         out.virtual_points.push_back(VirtualPoint<Scalar>{
             lidar_from_cam * *p_cam, uv, est->depth, est->pixel_distance, est->source,
             static_cast<std::int32_t>(c), static_cast<std::int32_t>(det)});
-        const std::size_t base = out.virtual_features.size();
-        out.virtual_features.resize(base + K1, 0.f);
-        out.virtual_features[base + static_cast<std::size_t>(d.class_id)] = 1.f;
-        out.virtual_features[base + K1 - 1] = d.score;
         st.virtual_points++;
       }
       out.totals.virtual_points += st.virtual_points;
