@@ -27,22 +27,7 @@
 #include "mvp/generator/parity.hpp"
 #include "mvp/sampling/stratified.hpp"
 #include "mvp/sampling/uniform.hpp"
-
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-}
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+#include "support/allocation_counter.hpp"
 
 namespace {
 
@@ -95,7 +80,7 @@ void run(benchmark::State& state, const Input& in, const Generator& gen) {
   mvp::GeneratorOutput<float> out;
   const auto cloud = in.view();
   gen.generate(cloud, in.cameras, in.detections, ws, out);  // warm-up
-  const std::size_t allocs_before = g_allocations.load();
+  const std::size_t allocs_before = mvp::test::allocations();
   std::size_t sweeps = 0;
   for (auto _ : state) {
     gen.generate(cloud, in.cameras, in.detections, ws, out);
@@ -103,7 +88,7 @@ void run(benchmark::State& state, const Input& in, const Generator& gen) {
     ++sweeps;
   }
   state.counters["allocs/sweep"] =
-      double(g_allocations.load() - allocs_before) / double(std::max<std::size_t>(sweeps, 1));
+      double(mvp::test::allocations() - allocs_before) / double(std::max<std::size_t>(sweeps, 1));
   state.counters["virtual"] = double(out.virtual_points.size());
   state.counters["masks"] = double(in.detections.size());
   state.counters["points"] = double(cloud.size());

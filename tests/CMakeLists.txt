@@ -8,6 +8,18 @@ target_compile_definitions(mvp_test_main PUBLIC MVP_DATA_DIR="${MVP_DATA_DIR}"
                                                  MVP_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 mvp_target_warnings(mvp_test_main)
 
+# The third-party and standard headers every test parses (about 3 s per file otherwise, twice
+# in CI), precompiled once by this object library and reused by every test executable. The
+# library's own headers are left out so that each test still proves their includes complete.
+add_library(mvp_test_pch OBJECT support/pch_anchor.cpp)
+# Same usage requirements and flags as the tests below, so that the header is valid for them.
+target_link_libraries(mvp_test_pch PRIVATE mvp_test_main $<TARGET_NAME_IF_EXISTS:mvp::io>
+                                           $<TARGET_NAME_IF_EXISTS:mvp_tool_lib>)
+mvp_target_warnings(mvp_test_pch)
+target_precompile_headers(mvp_test_pch PRIVATE
+  <doctest/doctest.h> <Eigen/Core> <Eigen/Geometry> <algorithm> <array> <cmath> <cstdint>
+  <filesystem> <fstream> <limits> <map> <random> <string> <vector>)
+
 # One executable per tests/test_*.cpp, each registered with CTest.
 file(GLOB _mvp_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 # tests/test_tool_*.cpp exercise the tool and its building blocks: only with the tool.
@@ -18,6 +30,7 @@ foreach(_src ${_mvp_test_sources})
   get_filename_component(_name ${_src} NAME_WE)
   add_executable(${_name} ${_src})
   target_link_libraries(${_name} PRIVATE mvp_test_main)
+  target_precompile_headers(${_name} REUSE_FROM mvp_test_pch)
   if(TARGET mvp::io)
     target_link_libraries(${_name} PRIVATE mvp::io)
   endif()

@@ -16,27 +16,9 @@
 #include "mvp/generator/parity.hpp"
 #include "mvp/sampling/stratified.hpp"
 #include "mvp/sampling/uniform.hpp"
+#include "support/allocation_counter.hpp"
 #include "support/invariants.hpp"
 #include "support/synthetic.hpp"
-
-// Counting allocator: every operator new of this test executable is counted, so a test can
-// prove that a warm generator allocates nothing. (GCC flags free() on memory from a replaced
-// operator new as mismatched; here both sides are ours and use malloc/free.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-}
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 template class mvp::VirtualPointGenerator<mvp::Pinhole<float>, mvp::UniformSampler,
                                           mvp::NearestDepth>;
@@ -349,11 +331,11 @@ TEST_CASE_TEMPLATE("a warm generator allocates nothing; threads with their own w
     mvp::GeneratorWorkspace<Scalar> ws;
     mvp::GeneratorOutput<Scalar> out;
     gen.generate(cloud, std::span(&cam, 1), dets, ws, out);  // warm-up
-    const std::size_t before = g_allocations.load();
+    const std::size_t before = mvp::test::allocations();
     gen.generate(cloud, std::span(&cam, 1), dets, ws, out);
     gen.generate(half, std::span(&cam, 1), dets, ws, out);
     gen.generate(cloud, std::span(&cam, 1), dets, ws, out);
-    CHECK(g_allocations.load() == before);
+    CHECK(mvp::test::allocations() == before);
     CHECK(out.virtual_points.size() > 0);
   };
   check_warm(

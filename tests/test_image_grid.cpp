@@ -15,26 +15,7 @@
 #include <vector>
 
 #include "mvp/index/image_grid.hpp"
-
-// Counts every heap allocation of this test executable, to prove that rebuilds and queries do
-// not allocate. (GCC flags free() on memory from a replaced operator new once both are inlined,
-// although this pair is the matching one.)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-}
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+#include "support/allocation_counter.hpp"
 
 template class mvp::ImageGrid<float>;
 template class mvp::ImageGrid<double>;
@@ -444,7 +425,7 @@ TEST_CASE_TEMPLATE("ImageGrid rebuilds and queries without allocating", S, float
   for (std::size_t s = 0; s < std::size(sets); ++s) {
     CAPTURE(s);
     const Points<S> queries = queries_for(sets[s], unsigned(20 + s));
-    const std::size_t before = g_allocations.load();
+    const std::size_t before = mvp::test::allocations();
     grid.build(sets[s], cells[s]);
     std::size_t found = 0;
     for (const auto& q : queries) {
@@ -453,7 +434,7 @@ TEST_CASE_TEMPLATE("ImageGrid rebuilds and queries without allocating", S, float
       grid.radius(q, S(400), radius_out);
       found += radius_out.size();
     }
-    const std::size_t allocations = g_allocations.load() - before;
+    const std::size_t allocations = mvp::test::allocations() - before;
     CHECK(allocations == 0);
     CHECK(grid.capacity() == 2000);
     CHECK((found > 0) == !sets[s].empty());

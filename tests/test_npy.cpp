@@ -19,44 +19,16 @@
 #include <vector>
 
 #include "mvp/io/npy.hpp"
+#include "support/files.hpp"
 
 namespace fs = std::filesystem;
 using mvp::io::NpyDtype;
 
 namespace {
 
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    path_ = fs::temp_directory_path() / ("mvp_test_" + tag + "_" + std::to_string(::getpid()) +
-                                         "_" + std::to_string(count()++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  static int& count() {
-    static int n = 0;
-    return n;
-  }
-  fs::path path_;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  REQUIRE(in);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-void put(const fs::path& p, const std::string& bytes) {
-  std::ofstream out(p, std::ios::binary);
-  out << bytes;
-}
+using mvp::test::put;
+using mvp::test::slurp;
+using mvp::test::TempDir;
 
 std::size_t product(const std::vector<std::size_t>& shape) {
   std::size_t n = 1;

@@ -15,6 +15,9 @@ target_include_directories(mvp_tool_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mvp)
 target_include_directories(mvp_tool_lib SYSTEM PRIVATE ${MVP_STB_INCLUDE_DIR})
 target_link_libraries(mvp_tool_lib PUBLIC mvp::io Threads::Threads PRIVATE ${MVP_STB_LIBRARY} ZLIB::ZLIB)
 mvp_target_warnings(mvp_tool_lib)
+# Eigen, nlohmann-json and the standard headers, parsed once instead of in every source file.
+target_precompile_headers(mvp_tool_lib PRIVATE <Eigen/Core> <Eigen/Geometry> <nlohmann/json.hpp>
+                          <algorithm> <cmath> <filesystem> <string> <vector>)
 
 add_executable(mvp_cli mvp/main.cpp)
 set_target_properties(mvp_cli PROPERTIES OUTPUT_NAME mvp RUNTIME_OUTPUT_DIRECTORY

@@ -6,6 +6,7 @@
 #include "mvp/core/detection.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/mask.hpp"
+#include "mvp/core/mask_builders.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/core/random.hpp"
 #include "mvp/core/tolerance.hpp"
@@ -21,6 +22,8 @@
 #include "mvp/camera/rigid.hpp"
 
 #include "mvp/index/image_grid.hpp"
+#include "mvp/index/neighbor.hpp"
+#include "mvp/index/voxel_grid.hpp"
 
 #include "mvp/sampling/given.hpp"
 #include "mvp/sampling/sampler.hpp"
@@ -38,3 +41,9 @@
 #include "mvp/generator/layout.hpp"
 #include "mvp/generator/output.hpp"
 #include "mvp/generator/parity.hpp"
+
+#include "mvp/pooling/common.hpp"
+#include "mvp/pooling/dynamic.hpp"
+#include "mvp/pooling/hard.hpp"
+#include "mvp/pooling/mean.hpp"
+#include "mvp/pooling/split.hpp"

@@ -34,7 +34,7 @@
 
 namespace mvp {
 
-struct BilinearDepth {
+struct BilinearDepth : UsesEveryPoint {
   static constexpr std::string_view name = "bilinear";
   int candidates = 16;
   double max_pixel_distance = std::numeric_limits<double>::infinity();
@@ -48,29 +48,19 @@ struct BilinearDepth {
   }
 
   template <class Scalar>
-  std::size_t prepare(FrustumBuffers<Scalar>&, CompletionScratch<Scalar>&) const {
-    return 0;
-  }
-
-  template <class Scalar>
   std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f,
                                                 const ImageGrid<Scalar>& grid,
                                                 const Vec2<Scalar>& uv,
                                                 CompletionScratch<Scalar>& s) const {
-    const auto kk = static_cast<std::size_t>(candidates);
-    if (s.neighbors.size() < kk) s.neighbors.resize(kk);
-    const std::size_t n = grid.knn(uv, kk, std::span<Neighbor<Scalar>>(s.neighbors.data(), kk),
-                                   detail::sq_limit<Scalar>(max_pixel_distance));
-    if (n == 0) return std::nullopt;
-    const Neighbor<Scalar>& nearest = s.neighbors[0];
-    DepthEstimate<Scalar> out{f.depth[nearest.index], f.index[nearest.index],
-                              std::sqrt(nearest.sq_dist)};
-    if (nearest.sq_dist == 0) return out;
+    const auto nbs = detail::nearest_k(grid, uv, candidates, max_pixel_distance, s);
+    if (nbs.empty()) return std::nullopt;
+    DepthEstimate<Scalar> out = detail::copy_of(f, nbs[0]);
+    if (nbs[0].sq_dist == 0) return out;
 
     // Corners A, B, C, D (see above); -1 when the quadrant is empty.
     std::array<long, 4> corner{-1, -1, -1, -1};
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto j = s.neighbors[i].index;
+    for (const Neighbor<Scalar>& nb : nbs) {
+      const auto j = nb.index;
       const bool right = f.uv[j].x() >= uv.x(), below = f.uv[j].y() >= uv.y();
       const int quadrant = below ? (right ? 2 : 3) : (right ? 1 : 0);
       if (corner[static_cast<std::size_t>(quadrant)] < 0)
@@ -94,7 +84,7 @@ struct BilinearDepth {
       if (a < 0 || b < 0 || c < 0) continue;
       inv_z = triangle(q, pos(a), pos(b), pos(c), inv(a), inv(b), inv(c));
     }
-    if (!inv_z) inv_z = affine_fit(f, std::span<const Neighbor<Scalar>>(s.neighbors.data(), n), q);
+    if (!inv_z) inv_z = affine_fit(f, nbs, q);
     if (inv_z && *inv_z > 0 && std::isfinite(*inv_z)) out.depth = Scalar(1.0 / *inv_z);
     return out;
   }

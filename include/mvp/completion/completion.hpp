@@ -13,6 +13,7 @@
 //
 // Strategies are small value types carrying their parameters; they are const and thread-safe;
 // per-thread memory lives in CompletionScratch.
+#include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <limits>
@@ -93,6 +94,14 @@ concept DepthCompletion = requires(const C& c, FrustumBuffers<Scalar>& frustum,
   { c.estimate(view, grid, uv, scratch) } -> std::same_as<std::optional<DepthEstimate<Scalar>>>;
 };
 
+// Base of the strategies that use every frustum point: prepare() removes nothing.
+struct UsesEveryPoint {
+  template <class Scalar>
+  std::size_t prepare(FrustumBuffers<Scalar>&, CompletionScratch<Scalar>&) const {
+    return 0;
+  }
+};
+
 namespace detail {
 // max_pixel_distance (pixels, +inf = unlimited) as the squared limit of a grid query.
 template <class Scalar>
@@ -104,6 +113,23 @@ Scalar sq_limit(double max_pixel_distance) {
 template <class Scalar>
 void check_max_pixel_distance(const char* who, double d) {
   if (!(d > 0)) fail(who, ": max_pixel_distance = ", d, " (must be > 0)");
+}
+// The up-to-k nearest frustum points to uv within max_pixel_distance, nearest first, in
+// scratch.neighbors (grown once, then reused).
+template <class Scalar>
+std::span<const Neighbor<Scalar>> nearest_k(const ImageGrid<Scalar>& grid, const Vec2<Scalar>& uv,
+                                            int k, double max_pixel_distance,
+                                            CompletionScratch<Scalar>& s) {
+  const auto kk = static_cast<std::size_t>(k);
+  if (s.neighbors.size() < kk) s.neighbors.resize(kk);
+  const std::size_t n = grid.knn(uv, kk, std::span<Neighbor<Scalar>>(s.neighbors.data(), kk),
+                                 sq_limit<Scalar>(max_pixel_distance));
+  return {s.neighbors.data(), n};
+}
+// The estimate that copies neighbour nb's depth unchanged.
+template <class Scalar>
+DepthEstimate<Scalar> copy_of(const FrustumView<Scalar>& f, const Neighbor<Scalar>& nb) {
+  return {f.depth[nb.index], f.index[nb.index], std::sqrt(nb.sq_dist)};
 }
 }  // namespace detail
 

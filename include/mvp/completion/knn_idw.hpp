@@ -17,7 +17,7 @@
 
 namespace mvp {
 
-struct KnnInverseDistance {
+struct KnnInverseDistance : UsesEveryPoint {
   static constexpr std::string_view name = "knn_idw";
   int k = 4;
   double power = 2;
@@ -38,29 +38,19 @@ struct KnnInverseDistance {
   }
 
   template <class Scalar>
-  std::size_t prepare(FrustumBuffers<Scalar>&, CompletionScratch<Scalar>&) const {
-    return 0;
-  }
-
-  template <class Scalar>
   std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f,
                                                 const ImageGrid<Scalar>& grid,
                                                 const Vec2<Scalar>& uv,
                                                 CompletionScratch<Scalar>& s) const {
-    const auto kk = static_cast<std::size_t>(k);
-    if (s.neighbors.size() < kk) s.neighbors.resize(kk);
-    const std::size_t n = grid.knn(uv, kk, std::span<Neighbor<Scalar>>(s.neighbors.data(), kk),
-                                   detail::sq_limit<Scalar>(max_pixel_distance));
-    if (n == 0) return std::nullopt;
-    const Neighbor<Scalar>& nearest = s.neighbors[0];
-    const DepthEstimate<Scalar> exact{f.depth[nearest.index], f.index[nearest.index],
-                                      std::sqrt(nearest.sq_dist)};
-    if (nearest.sq_dist == 0) return exact;
+    const auto nbs = detail::nearest_k(grid, uv, k, max_pixel_distance, s);
+    if (nbs.empty()) return std::nullopt;
+    const DepthEstimate<Scalar> exact = detail::copy_of(f, nbs[0]);
+    if (nbs[0].sq_dist == 0) return exact;
     double sum_w = 0, sum_wz = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double d2 = double(s.neighbors[i].sq_dist);
+    for (const Neighbor<Scalar>& nb : nbs) {
+      const double d2 = double(nb.sq_dist);
       const double w = std::pow(d2, -power / 2);
-      const double z = double(f.depth[s.neighbors[i].index]);
+      const double z = double(f.depth[nb.index]);
       sum_w += w;
       sum_wz += w * (inverse_depth ? 1 / z : z);
     }

@@ -10,7 +10,7 @@
 
 namespace mvp {
 
-struct NearestDepth {
+struct NearestDepth : UsesEveryPoint {
   static constexpr std::string_view name = "nearest";
   double max_pixel_distance = std::numeric_limits<double>::infinity();
 
@@ -20,18 +20,13 @@ struct NearestDepth {
   }
 
   template <class Scalar>
-  std::size_t prepare(FrustumBuffers<Scalar>&, CompletionScratch<Scalar>&) const {
-    return 0;
-  }
-
-  template <class Scalar>
   std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f,
                                                 const ImageGrid<Scalar>& grid,
                                                 const Vec2<Scalar>& uv,
                                                 CompletionScratch<Scalar>&) const {
     const auto nb = grid.nearest(uv, detail::sq_limit<Scalar>(max_pixel_distance));
     if (!nb) return std::nullopt;
-    return DepthEstimate<Scalar>{f.depth[nb->index], f.index[nb->index], std::sqrt(nb->sq_dist)};
+    return detail::copy_of(f, *nb);
   }
 };
 static_assert(DepthCompletion<NearestDepth, float>);
