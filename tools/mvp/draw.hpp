@@ -40,9 +40,9 @@
 // detection's. Output is a deterministic function of the inputs (no clock, no randomness;
 // parallel encoding does not change any byte).
 //
-// Cost (docs/bench/draw.md): drawing the 6 nuScenes cameras and the bird's-eye view takes about
-// 0.3 s of one core, half of it decoding the JPEGs; encoding a 1600x900 PNG (stb) takes another
-// 0.3 s, so stage_pictures draws and encodes the pictures on up to `threads` threads. Each call
+// Cost (docs/BENCHMARKS.md): drawing the 6 nuScenes cameras and the bird's-eye view takes about
+// 0.25 s of one core, most of it decoding the JPEGs; encoding a 1600x900 PNG takes about 80 ms,
+// so stage_pictures draws and encodes the pictures on up to `threads` threads. Each call
 // allocates its pictures; this is output code, not the per-sweep path.
 //
 // Errors throw mvp::Error: an image file that exists but cannot be decoded, or whose size
