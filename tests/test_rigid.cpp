@@ -118,11 +118,13 @@ TEST_CASE("motion_compensated_cam_from_lidar follows the documented chain") {
   const R g_cam = R::from_matrix(random_rigid_matrix<double>(rng));
   const R g_lidar = R::from_matrix(random_rigid_matrix<double>(rng));
   const R ego_from_lidar = R::from_matrix(random_rigid_matrix<double>(rng));
-  const mvp::Mat4d expected = cam_from_ego.matrix() * g_cam.matrix().inverse() *
-                              g_lidar.matrix() * ego_from_lidar.matrix();
-  const R got = mvp::motion_compensated_cam_from_lidar(cam_from_ego, g_cam, g_lidar, ego_from_lidar);
+  const mvp::Mat4d expected =
+      cam_from_ego.matrix() * g_cam.matrix().inverse() * g_lidar.matrix() * ego_from_lidar.matrix();
+  const R got =
+      mvp::motion_compensated_cam_from_lidar(cam_from_ego, g_cam, g_lidar, ego_from_lidar);
   CHECK((got.matrix() - expected).cwiseAbs().maxCoeff() < 1e-9);
   // A static rig (same ego pose at both times) reduces to cam_from_ego * ego_from_lidar.
-  const R fixed = mvp::motion_compensated_cam_from_lidar(cam_from_ego, g_lidar, g_lidar, ego_from_lidar);
+  const R fixed =
+      mvp::motion_compensated_cam_from_lidar(cam_from_ego, g_lidar, g_lidar, ego_from_lidar);
   CHECK((fixed.matrix() - (cam_from_ego * ego_from_lidar).matrix()).cwiseAbs().maxCoeff() < 1e-9);
 }

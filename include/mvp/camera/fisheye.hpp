@@ -108,9 +108,9 @@ class Fisheye {
     const double pi = std::numbers::pi;
     for (int i = 1; i <= steps; ++i) {
       const double t = pi * i / steps, t2 = t * t;
-      const double s = 1 + t2 * (3 * double(k_[0]) +
-                                 t2 * (5 * double(k_[1]) +
-                                       t2 * (7 * double(k_[2]) + t2 * 9 * double(k_[3]))));
+      const double s =
+          1 + t2 * (3 * double(k_[0]) +
+                    t2 * (5 * double(k_[1]) + t2 * (7 * double(k_[2]) + t2 * 9 * double(k_[3]))));
       if (!(s > 0)) return Scalar(pi * (i - 1) / steps);
     }
     return Scalar(pi);
@@ -126,7 +126,10 @@ class Fisheye {
     for (int it = 0; it < max_iterations; ++it) {
       const Scalar f = theta_d(theta) - td;
       if (std::abs(f) <= tol * (1 + td)) return theta;
-      if (f > 0) hi = theta; else lo = theta;
+      if (f > 0)
+        hi = theta;
+      else
+        lo = theta;
       Scalar next = theta - f / slope(theta);
       if (!(next > lo && next < hi)) next = (lo + hi) / 2;
       theta = next;

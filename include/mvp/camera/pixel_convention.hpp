@@ -23,8 +23,8 @@ namespace mvp {
 
 struct StandardPixels {
   static constexpr std::string_view name = "standard";
-  static constexpr int first = 0;           // first column/row kept
-  static constexpr double centre = 0.5;     // offset of the unprojected point inside a pixel
+  static constexpr int first = 0;        // first column/row kept
+  static constexpr double centre = 0.5;  // offset of the unprojected point inside a pixel
 };
 
 struct ReferencePixels {

@@ -49,10 +49,9 @@ class PointCloudView {
   static PointCloudView from_rows(const Eigen::DenseBase<Derived>& m) {
     static_assert(std::is_same_v<typename Derived::Scalar, float>, "point clouds are float32");
     const auto& d = m.derived();
-    return PointCloudView(d.data(), static_cast<std::size_t>(d.rows()),
-                          static_cast<std::size_t>(d.cols()),
-                          static_cast<std::size_t>(d.rowStride()),
-                          static_cast<std::size_t>(d.colStride()));
+    return PointCloudView(
+        d.data(), static_cast<std::size_t>(d.rows()), static_cast<std::size_t>(d.cols()),
+        static_cast<std::size_t>(d.rowStride()), static_cast<std::size_t>(d.colStride()));
   }
 
   // Any Eigen float matrix or map with one point per column (F x N), e.g. Matrix3Xf.
@@ -60,10 +59,9 @@ class PointCloudView {
   static PointCloudView from_cols(const Eigen::DenseBase<Derived>& m) {
     static_assert(std::is_same_v<typename Derived::Scalar, float>, "point clouds are float32");
     const auto& d = m.derived();
-    return PointCloudView(d.data(), static_cast<std::size_t>(d.cols()),
-                          static_cast<std::size_t>(d.rows()),
-                          static_cast<std::size_t>(d.colStride()),
-                          static_cast<std::size_t>(d.rowStride()));
+    return PointCloudView(
+        d.data(), static_cast<std::size_t>(d.cols()), static_cast<std::size_t>(d.rows()),
+        static_cast<std::size_t>(d.colStride()), static_cast<std::size_t>(d.rowStride()));
   }
 
   std::size_t size() const { return num_points_; }
