@@ -13,6 +13,7 @@ foreach(_src ${_mvp_bench_sources})
   get_filename_component(_name ${_src} NAME_WE)
   add_executable(${_name} ${_src})
   target_link_libraries(${_name} PRIVATE mvp::mvp benchmark::benchmark)
+  # tests/ for support/allocation_counter.hpp (bench_generator counts allocations per sweep).
   target_include_directories(${_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${_name} PRIVATE MVP_DATA_DIR="${MVP_DATA_DIR}")
   if(TARGET mvp::io)

@@ -110,3 +110,25 @@ TEST_CASE("eval-depth: on a tilted plane nearest errs and bilinear stays exact")
   CHECK(bilinear < 1e-3);
   CHECK(bilinear < nearest / 10);
 }
+
+TEST_CASE("eval-depth --demo --dilate grows the demo's masks, and rejects a bad width") {
+  const mvp::test::TempDir tmp("eval_dilate");
+  auto demo = [&](const std::string& dilate) {
+    const fs::path report = tmp / ("report_" + dilate + ".json");
+    const auto r = mvp::test::run_tool({"eval-depth", "--demo", "--dilate", dilate, "--strategies",
+                                        "nearest", "--out", report.string()});
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    return nlohmann::json::parse(mvp::test::slurp(report));
+  };
+  const auto exact = demo("0"), grown = demo("3");
+  CHECK(exact["mask_dilation_px"] == 0);
+  CHECK(grown["mask_dilation_px"] == 3);
+  // Grown masks take in lidar points around the objects' silhouettes.
+  CHECK(grown["hidden_points"]["points_in_view"].get<long>() >
+        exact["hidden_points"]["points_in_view"].get<long>());
+
+  const auto bad = mvp::test::run_tool({"eval-depth", "--demo", "--dilate", "100"});
+  CHECK(bad.status != 0);
+  CHECK(bad.output.find("--dilate: 100") != std::string::npos);
+}
