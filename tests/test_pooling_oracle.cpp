@@ -474,6 +474,66 @@ TEST_CASE("Pooling is deterministic and independent of workspace history and lay
   CHECK(h1.coords == h2.coords);
 }
 
+// The averaging kernel reads rows of up to 16 fields as whole SIMD packs (past a row's last
+// field, never past the cloud's last float) and other layouts field by field
+// (mvp/pooling/averaging.hpp): every field count gives the oracle's means, and compact, padded
+// (NaN padding that must not leak) and column-major copies of a cloud give them bit for bit.
+TEST_CASE_TEMPLATE("Every field count and layout averages alike, bit for bit", S, float, double) {
+  const GridSpec& spec = grid_specs[2];
+  const auto grid = make_grid<S>(spec);
+  mvp::VoxelWorkspace ws;
+  for (const std::size_t f : {3, 4, 5, 8, 9, 13, 16, 17, 24}) {
+    CAPTURE(f);
+    std::mt19937 rng(unsigned(100 + f));
+    const Cloud compact = random_cloud(rng, 1500, f, spec, false);
+    // Padded rows, the buffer ending exactly at the last point's last field (so that a read
+    // past it is a heap overflow for the sanitizer build).
+    const std::size_t stride = f + 3;
+    std::vector<float> padded((compact.n - 1) * stride + f,
+                              std::numeric_limits<float>::quiet_NaN());
+    Cloud planar = compact;
+    planar.column_major = true;
+    for (std::size_t i = 0; i < compact.n; ++i)
+      for (std::size_t k = 0; k < f; ++k) {
+        padded[i * stride + k] = compact.at(i, k);
+        planar.at(i, k) = compact.at(i, k);
+      }
+    const mvp::PointCloudView padded_view(padded.data(), compact.n, f, stride);
+
+    mvp::MeanVoxels<S> a, b, c;
+    const mvp::MeanPooling<S> mean;
+    const mvp::VoxelStats stats = mean.pool(grid, compact.view(), a, ws);
+    CHECK(mean.pool(grid, padded_view, b, ws) == stats);
+    CHECK(mean.pool(grid, planar.view(), c, ws) == stats);
+    CHECK(a.features == b.features);
+    CHECK(a.features == c.features);
+    CHECK(a.coords == c.coords);
+    OracleCounts counts;
+    const Groups groups = oracle_groups(grid, {&compact}, counts);
+    REQUIRE(a.num_voxels == groups.size());
+    std::size_t v = 0;
+    for (const auto& [zyx, points] : groups) {
+      for (std::size_t k = 0; k < f; ++k)
+        check_mean<S>(
+            a.features[v * f + k], points,
+            [&](std::uint32_t i) { return (long double)S(compact.at(i, k)); },
+            corner(grid, zyx, k));
+      ++v;
+    }
+
+    // Split with this cloud as the virtual group after a 5-field real cloud, in either layout.
+    const Cloud real = random_cloud(rng, 800, 5, spec, false);
+    mvp::SplitVoxels<S> sa, sb, sc;
+    const mvp::SplitPooling<S> split;
+    const mvp::VoxelStats split_stats = split.pool(grid, real.view(), compact.view(), sa, ws);
+    CHECK(split.pool(grid, real.view(), padded_view, sb, ws) == split_stats);
+    CHECK(split.pool(grid, real.view(), planar.view(), sc, ws) == split_stats);
+    CHECK(sa.features == sb.features);
+    CHECK(sa.features == sc.features);
+    CHECK(sa.num_virtual == sc.num_virtual);
+  }
+}
+
 TEST_CASE("Grids too large for one packed word use the wide sort and stay exact") {
   // 2^21 x 2^21 x 2^16 voxels: 58 key bits, which with the index bits exceed 64.
   const mvp::VoxelGridd grid(mvp::Vec3d(-1048576, -1048576, -32768),

@@ -48,17 +48,13 @@
 #include <type_traits>
 #include <vector>
 
+#include "mvp/core/compiler.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/types.hpp"
 #include "mvp/index/neighbor.hpp"
 
-// The per-row and per-column visitors of the ring search must be inlined (measured: 10-15%
-// on nearest queries); GCC otherwise keeps them out of line.
-#if defined(__GNUC__)
-#define MVP_GRID_ALWAYS_INLINE __attribute__((always_inline))
-#else
-#define MVP_GRID_ALWAYS_INLINE
-#endif
+// The per-row and per-column visitors of the ring search are MVP_ALWAYS_INLINE (measured:
+// 10-15% on nearest queries); GCC otherwise keeps them out of line.
 
 namespace mvp {
 namespace detail {
@@ -337,12 +333,12 @@ void ImageGrid<Scalar>::ring_search(Scalar qu, Scalar qv, Visit&& visit, Bound&&
   const I cols = static_cast<I>(cols_), rows = static_cast<I>(rows_);
   if (cols == 1 && rows == 1) return visit(std::size_t{0}, size_);  // small sets: scan all
   const I qx = col_of(qu), qy = row_of(qv);
-  const auto visit_row = [&](I y, I x_lo, I x_hi) MVP_GRID_ALWAYS_INLINE {
+  const auto visit_row = [&](I y, I x_lo, I x_hi) MVP_ALWAYS_INLINE {
     const Scalar gy = row_gap(y, qv);
     if (gy * gy > bound()) return;
     visit(cell_begin(y, x_lo), cell_begin(y, x_hi + 1));
   };
-  const auto visit_column = [&](I x, I y_lo, I y_hi) MVP_GRID_ALWAYS_INLINE {
+  const auto visit_column = [&](I x, I y_lo, I y_hi) MVP_ALWAYS_INLINE {
     const Scalar gx = col_gap(x, qu);
     if (gx * gx > bound()) return;
     for (I y = y_lo; y <= y_hi; ++y) {
@@ -467,5 +463,3 @@ using ImageGridf = ImageGrid<float>;
 using ImageGridd = ImageGrid<double>;
 
 }  // namespace mvp
-
-#undef MVP_GRID_ALWAYS_INLINE

@@ -32,9 +32,11 @@
 #include <limits>
 #include <span>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
+#include "mvp/core/compiler.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/index/voxel_grid.hpp"
@@ -72,8 +74,18 @@ struct WorkspaceBuffers {
   std::vector<std::uint64_t> run_key;              // voxel v's key
   std::vector<std::uint32_t> selected;             // HardPooling: voxels kept, output order
   std::vector<std::int32_t> point_voxel;           // HardPooling first_seen: voxel of a point
-  std::size_t num_sorted = 0;                      // points in order
-  std::size_t num_voxels = 0;                      // runs
+  std::vector<float> sums_float;                   // averaging.hpp: sums of planar or wide rows
+  std::vector<double> sums_double;
+  std::size_t num_sorted = 0;  // points in order
+  std::size_t num_voxels = 0;  // runs
+
+  template <class Scalar>
+  std::vector<Scalar>& sums() {
+    if constexpr (std::is_same_v<Scalar, float>)
+      return sums_float;
+    else
+      return sums_double;
+  }
 };
 
 struct WorkspaceAccess;
@@ -109,13 +121,15 @@ class VoxelWorkspace {
     detail::grow(b.run_key, num_points);
     detail::grow(b.selected, num_points);
     detail::grow(b.point_voxel, num_points);
-    detail::grow(b.histogram, 6 * 2048);  // 63 key bits: 6 passes of 11-bit digits
+    // At most 63 key bits: 6 passes of 11-bit digits, or 5 of 13 (14-bit digits, large inputs).
+    detail::grow(b.histogram, std::max<std::size_t>(6 << 11, 5 << 13));
   }
   // Bytes held (capacity, not size) by the workspace.
   std::size_t capacity_bytes() const {
     const detail::WorkspaceBuffers& b = b_;
     return detail::capacity_bytes(b.items, b.scratch, b.wide_items, b.wide_scratch, b.histogram,
-                                  b.order, b.run_start, b.run_key, b.selected, b.point_voxel);
+                                  b.order, b.run_start, b.run_key, b.selected, b.point_voxel,
+                                  b.sums_float, b.sums_double);
   }
   // The last grouping: global point indices sorted by (voxel key, index), and per occupied
   // voxel v (in key order) its key and its points sorted_points()[run_starts()[v] ..
@@ -179,23 +193,24 @@ struct WorkspaceAccess {
   static const WorkspaceBuffers& of(const VoxelWorkspace& ws) { return ws.b_; }
 };
 
-inline void prefetch(const void* p) {
-#if defined(__GNUC__)
-  __builtin_prefetch(p);
-#else
-  (void)p;
-#endif
-}
-
-// Digit layout of an LSD radix sort over key_bits bits: digits of at most 11 bits, so that
-// every histogram stays in L1, as few passes as that allows.
+// Digit layout of an LSD radix sort of n items over key_bits bits: as few passes as digits of
+// at most max_width(n) bits allow. A pass costs a read and a scattered write of every item; a
+// bucket costs a counter to clear and sum. Large inputs take 14-bit digits (16 K counters, 64
+// KB per pass, in L2): the CenterPoint grid's 28 key bits in 2 passes instead of 3, measured
+// 10 % faster on 370 K points (docs/BENCHMARKS.md). Small inputs keep 11-bit digits, whose
+// counters stay in L1 and cost little to clear next to few items.
 struct RadixPlan {
+  static constexpr int max_width_small = 11, max_width_large = 14;
+  static constexpr std::size_t large = std::size_t{1} << 17;  // items
+  static int max_width(std::size_t n) { return n >= large ? max_width_large : max_width_small; }
+
   int passes = 0, width = 0;
   std::size_t buckets = 1;
   std::uint64_t mask = 0;
-  explicit RadixPlan(int key_bits) {
+  RadixPlan(int key_bits, std::size_t n) {
     if (key_bits == 0) return;
-    passes = (key_bits + 10) / 11;
+    const int max = max_width(n);
+    passes = (key_bits + max - 1) / max;
     width = (key_bits + passes - 1) / passes;
     buckets = std::size_t{1} << width;
     mask = buckets - 1;
@@ -272,7 +287,7 @@ void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> 
     grow(b.wide_items, total);
     grow(b.wide_scratch, total);
   }
-  const RadixPlan plan(key_bits);
+  const RadixPlan plan(key_bits, total);
   const std::size_t hist_size = plan.buckets * static_cast<std::size_t>(plan.passes);
   grow(b.histogram, hist_size);
   std::uint32_t* hist = b.histogram.data();
@@ -294,6 +309,10 @@ void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> 
       const std::size_t m = std::min(block, n - i0);
       for (std::size_t j = 0; j < m; ++j) {
         const float* p = data + (i0 + j) * ps;
+        // 32 rows ahead (an address, not a pointer past the cloud: prefetching never faults);
+        // measured 4 % on Split's 370 K points.
+        prefetch(reinterpret_cast<const void*>(reinterpret_cast<std::uintptr_t>(p) +
+                                               32 * ps * sizeof(float)));
         xs[j] = Scalar(p[0]);
         ys[j] = Scalar(p[fs]);
         zs[j] = Scalar(p[2 * fs]);
@@ -375,53 +394,6 @@ void write_zyx(const VoxelGrid<Scalar>& grid, std::uint64_t key, std::int32_t* z
   zyx[0] = c.z;
   zyx[1] = c.y;
   zyx[2] = c.x;
-}
-
-// Per-voxel means of G channel groups over the last grouping in ws. For voxel v, group g's
-// channels go to features[v * row_stride + offset[g] + c] (zeros when the voxel has no point of
-// group g) and its point count to counts[g][v]. Source supplies, for a global point index i,
-// group(i) in [0, G), row(i) (the point's first float, also prefetched) and value(row, g, c)
-// (channel c of group g); channels 0, 1, 2 of every group are x, y, z.
-//
-// Precision: x, y, z are accumulated relative to the voxel's minimum corner (every summand is
-// in [0, voxel size]), so float sums of points 50 m away keep float resolution whatever the
-// count; the other channels (intensity, time, labels, scores: small magnitudes) are summed as
-// they are, a relative error of at most count * epsilon.
-template <std::size_t G, class Scalar, class Source>
-void average_groups(const VoxelGrid<Scalar>& grid, const VoxelWorkspace& ws, const Source& src,
-                    const std::array<std::size_t, G>& channels,
-                    const std::array<std::size_t, G>& offset, std::size_t row_stride,
-                    Scalar* features, const std::array<std::int32_t*, G>& counts) {
-  const WorkspaceBuffers& b = WorkspaceAccess::of(ws);
-  const std::uint32_t* order = b.order.data();
-  const std::uint32_t* start = b.run_start.data();
-  const std::size_t num_sorted = b.num_sorted;
-  // Points are visited in voxel order, i.e. at random places of the input: fetch ahead.
-  constexpr std::size_t lookahead = 16;
-  for (std::size_t v = 0; v < b.num_voxels; ++v) {
-    Scalar* row = features + v * row_stride;
-    std::fill(row, row + row_stride, Scalar(0));
-    const Vec3<Scalar> corner = grid.voxel_min(grid.coord(b.run_key[v]));
-    std::array<std::int32_t, G> n{};
-    for (std::size_t k = start[v]; k < start[v + 1]; ++k) {
-      if (k + lookahead < num_sorted) prefetch(src.row(order[k + lookahead]));
-      const std::uint32_t i = order[k];
-      const std::size_t g = src.group(i);
-      const float* p = src.row(i);
-      ++n[g];
-      Scalar* acc = row + offset[g];
-      for (std::size_t c = 0; c < 3; ++c) acc[c] += src.value(p, g, c) - corner[Eigen::Index(c)];
-      for (std::size_t c = 3; c < channels[g]; ++c) acc[c] += src.value(p, g, c);
-    }
-    for (std::size_t g = 0; g < G; ++g) {
-      counts[g][v] = n[g];
-      if (n[g] == 0) continue;
-      Scalar* acc = row + offset[g];
-      const Scalar inv = Scalar(1) / Scalar(n[g]);
-      for (std::size_t c = 0; c < 3; ++c) acc[c] = corner[Eigen::Index(c)] + acc[c] * inv;
-      for (std::size_t c = 3; c < channels[g]; ++c) acc[c] *= inv;
-    }
-  }
 }
 
 }  // namespace detail

@@ -6,7 +6,7 @@
 // Output order: voxels sorted by key, i.e. by (z, y, x): the rows torch.unique(coords, dim=0)
 // returns. Points outside the grid or with a non-finite x, y or z are skipped and counted;
 // other fields are averaged as they are (a NaN intensity makes that voxel's intensity NaN).
-// Accumulation in Scalar; x, y, z relative to the voxel's corner (see detail::average_groups).
+// Accumulation in Scalar; x, y, z relative to the voxel's corner (see averaging.hpp).
 //
 // Allocation: none once out and ws have seen the largest cloud (common.hpp).
 #include <array>
@@ -17,6 +17,7 @@
 
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/index/voxel_grid.hpp"
+#include "mvp/pooling/averaging.hpp"
 #include "mvp/pooling/common.hpp"
 
 namespace mvp {
@@ -46,30 +47,18 @@ struct MeanPooling {
     out.features.resize(m * f);
     out.coords.resize(3 * m);
     out.num_points.resize(m);
-    const auto average = [&](const auto& src) {
-      detail::average_groups<1>(grid, ws, src, {f}, {0}, f, out.features.data(),
-                                {out.num_points.data()});
-    };
-    // Interleaved rows (the usual layout) get a compile-time field stride.
-    if (cloud.field_stride() == 1)
-      average(Source<true>{cloud.data(), cloud.point_stride(), 1});
-    else
-      average(Source<false>{cloud.data(), cloud.point_stride(), cloud.field_stride()});
-    const auto keys = ws.run_keys();
-    for (std::size_t v = 0; v < m; ++v) detail::write_zyx(grid, keys[v], out.coords.data() + 3 * v);
+    detail::average_groups<1>(grid, ws, Source{cloud.data(), cloud.point_stride()},
+                              {detail::ChannelGroup::of(cloud, 0)}, f, out.features.data(),
+                              {out.num_points.data()}, out.coords.data());
     return stats;
   }
 
  private:
-  template <bool UnitStride>
   struct Source {
     const float* data;
-    std::size_t point_stride, field_stride;
+    std::size_t point_stride;
     std::size_t group(std::uint32_t) const { return 0; }
     const float* row(std::uint32_t i) const { return data + std::size_t{i} * point_stride; }
-    Scalar value(const float* p, std::size_t, std::size_t c) const {
-      return Scalar(p[UnitStride ? c : c * field_stride]);
-    }
   };
 };
 

@@ -14,7 +14,7 @@
 //
 // Output order: voxels sorted by (z, y, x), as torch.unique. Non-finite or outside points are
 // skipped and counted. Accumulation in Scalar; x, y, z relative to the voxel's corner
-// (detail::average_groups). Allocation: none once out and ws have seen the largest input.
+// (averaging.hpp). Allocation: none once out and ws have seen the largest input.
 #include <array>
 #include <cstdint>
 #include <span>
@@ -24,6 +24,7 @@
 #include "mvp/core/error.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/index/voxel_grid.hpp"
+#include "mvp/pooling/averaging.hpp"
 #include "mvp/pooling/common.hpp"
 
 namespace mvp {
@@ -44,21 +45,20 @@ struct SplitVoxels : VoxelFeatures<Scalar> {
 namespace detail {
 
 template <class Scalar, class Source>
-void split_pool(const VoxelGrid<Scalar>& grid, const Source& src, std::size_t real_channels,
-                std::size_t virtual_channels, SplitVoxels<Scalar>& out, VoxelWorkspace& ws) {
-  const std::size_t m = ws.num_voxels(), c = real_channels + virtual_channels;
+void split_pool(const VoxelGrid<Scalar>& grid, const Source& src,
+                const std::array<ChannelGroup, 2>& groups, SplitVoxels<Scalar>& out,
+                VoxelWorkspace& ws) {
+  const std::size_t m = ws.num_voxels(), c = groups[0].channels + groups[1].channels;
   out.num_voxels = m;
   out.num_channels = c;
-  out.real_channels = real_channels;
-  out.virtual_channels = virtual_channels;
+  out.real_channels = groups[0].channels;
+  out.virtual_channels = groups[1].channels;
   out.features.resize(m * c);
   out.coords.resize(3 * m);
   out.num_real.resize(m);
   out.num_virtual.resize(m);
-  average_groups<2>(grid, ws, src, {real_channels, virtual_channels}, {0, real_channels}, c,
-                    out.features.data(), {out.num_real.data(), out.num_virtual.data()});
-  const auto keys = ws.run_keys();
-  for (std::size_t v = 0; v < m; ++v) write_zyx(grid, keys[v], out.coords.data() + 3 * v);
+  average_groups<2>(grid, ws, src, groups, c, out.features.data(),
+                    {out.num_real.data(), out.num_virtual.data()}, out.coords.data());
 }
 
 }  // namespace detail
@@ -76,34 +76,25 @@ struct SplitPooling {
     const std::array<PointCloudView, 2> clouds{real, virtual_points};
     VoxelStats stats;
     detail::sort_points(grid, std::span<const PointCloudView>(clouds), ws, stats);
-    const auto pool_with = [&](auto src) {
-      src.data = {real.data(), virtual_points.data()};
-      src.point_stride = {real.point_stride(), virtual_points.point_stride()};
-      src.field_stride = {real.field_stride(), virtual_points.field_stride()};
-      src.num_real = static_cast<std::uint32_t>(real.size());
-      detail::split_pool(grid, src, real.num_fields(), virtual_points.num_fields(), out, ws);
-    };
-    // Interleaved rows (the usual layout) get a compile-time field stride.
-    if (real.field_stride() == 1 && virtual_points.field_stride() == 1)
-      pool_with(Source<true>{});
-    else
-      pool_with(Source<false>{});
+    const Source src{{real.data(), virtual_points.data()},
+                     {real.point_stride(), virtual_points.point_stride()},
+                     static_cast<std::uint32_t>(real.size())};
+    detail::split_pool(grid, src,
+                       {detail::ChannelGroup::of(real, 0),
+                        detail::ChannelGroup::of(virtual_points, real.num_fields())},
+                       out, ws);
     return stats;
   }
 
  private:
-  template <bool UnitStride>
   struct Source {
     std::array<const float*, 2> data;
-    std::array<std::size_t, 2> point_stride, field_stride;
+    std::array<std::size_t, 2> point_stride;
     std::uint32_t num_real;
     std::size_t group(std::uint32_t i) const { return i < num_real ? 0 : 1; }
     const float* row(std::uint32_t i) const {
       return i < num_real ? data[0] + std::size_t{i} * point_stride[0]
                           : data[1] + std::size_t{i - num_real} * point_stride[1];
-    }
-    Scalar value(const float* p, std::size_t g, std::size_t c) const {
-      return Scalar(p[UnitStride ? c : c * field_stride[g]]);
     }
   };
 };
@@ -149,31 +140,35 @@ struct CenterPointSplit {
                           const float k = p[ind];
                           return k == L::real || k == L::painted || k == L::virtual_point;
                         });
-    Source src{points.data(), points.point_stride(), ind, {}, {}};
-    for (std::size_t c = 0; c < 4; ++c) src.real_offset[c] = c * fs;
-    src.real_offset[4] = L::time * fs;
-    for (std::size_t c = 0; c < 14; ++c) src.virtual_offset[c] = c * fs;
-    src.virtual_offset[14] = L::time * fs;
-    detail::split_pool(grid, src, L::real_channels, L::virtual_channels, out, ws);
+    // Both groups sum the whole 16-field row; the real mean takes x, y, z, intensity and time
+    // of it, the virtual mean x, y, z, one-hot, score, time and the painted fraction (the
+    // indicator, 0 painted or -1 virtual, plus one).
+    detail::ChannelGroup real = detail::ChannelGroup::of(points, 0);
+    real.width = L::num_fields;
+    real.channels = L::real_channels;
+    real.raw = real_fields;
+    detail::ChannelGroup virt = real;
+    virt.channels = L::virtual_channels;
+    virt.offset = L::real_channels;
+    virt.raw = virtual_fields;
+    virt.count_channel = L::virtual_channels - 1;
+    detail::split_pool(grid, Source{points.data(), points.point_stride(), ind}, {real, virt}, out,
+                       ws);
     return stats;
   }
 
  private:
+  static constexpr std::array<std::uint32_t, 5> real_fields{0, 1, 2, 3, 15};
+  static constexpr std::array<std::uint32_t, 16> virtual_fields{0, 1, 2,  3,  4,  5,  6,  7,
+                                                                8, 9, 10, 11, 12, 13, 15, 14};
   struct Source {
     const float* data;
     std::size_t point_stride;
     std::size_t indicator_offset;
-    std::array<std::size_t, 5> real_offset;
-    std::array<std::size_t, 15> virtual_offset;  // channel 15 (painted) is derived
     std::size_t group(std::uint32_t i) const {
       return row(i)[indicator_offset] == CenterPointLayout::real ? 0 : 1;
     }
     const float* row(std::uint32_t i) const { return data + std::size_t{i} * point_stride; }
-    Scalar value(const float* p, std::size_t g, std::size_t c) const {
-      if (g == 0) return Scalar(p[real_offset[c]]);
-      if (c < 15) return Scalar(p[virtual_offset[c]]);
-      return p[indicator_offset] == CenterPointLayout::painted ? Scalar(1) : Scalar(0);
-    }
   };
 };
 
