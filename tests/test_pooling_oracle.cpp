@@ -474,10 +474,10 @@ TEST_CASE("Pooling is deterministic and independent of workspace history and lay
   CHECK(h1.coords == h2.coords);
 }
 
-// The averaging kernel reads rows of up to 16 fields as whole SIMD packs (past a row's last
-// field, never past the cloud's last float) and other layouts field by field
-// (mvp/pooling/averaging.hpp): every field count gives the oracle's means, and compact, padded
-// (NaN padding that must not leak) and column-major copies of a cloud give them bit for bit.
+// The averaging kernel reads rows of up to 16 fields as SIMD packs, the last fields as a partial
+// pack, and other layouts field by field (mvp/pooling/averaging.hpp): every field count gives
+// the oracle's means, and compact, padded (NaN padding that must not leak) and column-major
+// copies of a cloud give them bit for bit.
 TEST_CASE_TEMPLATE("Every field count and layout averages alike, bit for bit", S, float, double) {
   const GridSpec& spec = grid_specs[2];
   const auto grid = make_grid<S>(spec);

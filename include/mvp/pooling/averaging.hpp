@@ -38,6 +38,10 @@
 #include "mvp/index/voxel_grid.hpp"
 #include "mvp/pooling/common.hpp"
 
+#if !defined(__GNUC__)
+#error "mvp/pooling/averaging.hpp needs GCC or Clang (vector extensions, see Pack below)"
+#endif
+
 namespace mvp::detail {
 
 // Where one channel group's points live and what becomes of their fields.
@@ -233,8 +237,9 @@ void average_runs(const VoxelGrid<Scalar>& grid, const WorkspaceBuffers& b, cons
   const std::uint32_t* start = b.run_start.data();
   const std::size_t num_sorted = b.num_sorted;
   const ChannelGroup g0 = groups[0], g1 = groups[1];
-  // Points are visited in voxel order, i.e. at random places of the input: fetch ahead (32
-  // points measured faster than 8, 16, 48 and 64 on the benchmark sweep).
+  // Points are visited in voxel order, i.e. at random places of the input: fetch ahead. 32
+  // points ahead: on the benchmark sweep faster than 8 and 16 (by 6 to 10 %), as fast as 48
+  // and 64.
   constexpr std::size_t lookahead = 32;
   for (std::size_t v = 0; v < b.num_voxels; ++v) {
     const VoxelCoord c = grid.coord(b.run_key[v]);

@@ -5,11 +5,12 @@
 //
 // Grouping: every point of the input clouds that is inside the grid (voxel_grid.hpp) gets its
 // voxel key; the (key, point index) pairs are sorted by an LSD radix sort over the grid's key
-// bits only (three 10-bit passes for the 28 key bits of the 1440 x 1440 x 40 CenterPoint grid; a
-// pass whose digit is the same for every point is skipped). The sort is stable, so inside a voxel
-// the points stay in input order, and voxels come out in increasing key order, i.e. sorted by (z,
-// y, x). There is no per-voxel container, no hash map and no dense grid: the workspace holds
-// O(points) and the outputs O(occupied voxels) values, whatever the grid's extent.
+// bits only (two 14-bit passes for the 28 key bits of the 1440 x 1440 x 40 CenterPoint grid and
+// 128 K points or more, RadixPlan; a pass whose digit is the same for every point is skipped).
+// The sort is stable, so inside a voxel the points stay in input order, and voxels come out in
+// increasing key order, i.e. sorted by (z, y, x). There is no per-voxel container, no hash map and
+// no dense grid: the workspace holds O(points) and the outputs O(occupied voxels) values, whatever
+// the grid's extent.
 //
 // Point indices: with two clouds (SplitPooling), the points of the second follow those of the
 // first (global index = first.size() + j).
@@ -36,7 +37,6 @@
 #include <utility>
 #include <vector>
 
-#include "mvp/core/compiler.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/index/voxel_grid.hpp"
@@ -309,10 +309,6 @@ void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> 
       const std::size_t m = std::min(block, n - i0);
       for (std::size_t j = 0; j < m; ++j) {
         const float* p = data + (i0 + j) * ps;
-        // 32 rows ahead (an address, not a pointer past the cloud: prefetching never faults);
-        // measured 4 % on Split's 370 K points.
-        prefetch(reinterpret_cast<const void*>(reinterpret_cast<std::uintptr_t>(p) +
-                                               32 * ps * sizeof(float)));
         xs[j] = Scalar(p[0]);
         ys[j] = Scalar(p[fs]);
         zs[j] = Scalar(p[2 * fs]);
