@@ -482,7 +482,7 @@ TEST_CASE_TEMPLATE("Every field count and layout averages alike, bit for bit", S
   const GridSpec& spec = grid_specs[2];
   const auto grid = make_grid<S>(spec);
   mvp::VoxelWorkspace ws;
-  for (const std::size_t f : {3, 4, 5, 8, 9, 13, 16, 17, 24}) {
+  for (const std::size_t f : {3, 4, 5, 6, 7, 8, 9, 10, 13, 14, 16, 17, 24}) {
     CAPTURE(f);
     std::mt19937 rng(unsigned(100 + f));
     const Cloud compact = random_cloud(rng, 1500, f, spec, false);

@@ -30,7 +30,6 @@
 #include <limits>
 #include <span>
 #include <type_traits>
-#include <utility>
 #include <vector>
 
 #include "mvp/core/compiler.hpp"
@@ -253,8 +252,9 @@ void average_runs(const VoxelGrid<Scalar>& grid, const WorkspaceBuffers& b, cons
     std::int32_t n0 = 0, n1 = 0;
     for (std::size_t k = start[v]; k < start[v + 1]; ++k) {
       if (k + lookahead < num_sorted) {
-        // Both lines a row of up to 16 fields may straddle (FixedSums reads W <= 16 floats).
-        // (An address, not a pointer past the cloud: prefetching never faults.)
+        // Both lines a row of up to 16 fields may straddle (for a shorter row the second is the
+        // first or the next row's: harmless). An address, not a pointer past the cloud:
+        // prefetching never faults.
         const auto ahead = reinterpret_cast<std::uintptr_t>(src.row(order[k + lookahead]));
         prefetch(reinterpret_cast<const void*>(ahead));
         prefetch(reinterpret_cast<const void*>(ahead + 15 * sizeof(float)));
