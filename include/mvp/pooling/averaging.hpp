@@ -242,9 +242,7 @@ void average_runs(const VoxelGrid<Scalar>& grid, const WorkspaceBuffers& b, cons
   constexpr std::size_t lookahead = 32;
   for (std::size_t v = 0; v < b.num_voxels; ++v) {
     const VoxelCoord c = grid.coord(b.run_key[v]);
-    coords[3 * v] = c.z;
-    coords[3 * v + 1] = c.y;
-    coords[3 * v + 2] = c.x;
+    write_zyx(c, coords + 3 * v);
     const auto min = grid.voxel_min(c);
     const Corner<Scalar> corner(min.x(), min.y(), min.z());
     s0.clear();

@@ -99,6 +99,11 @@ void grow(std::vector<T>& v, std::size_t n) {
 inline VoxelCoord coord_from_zyx(const std::int32_t* zyx) {
   return {zyx[2], zyx[1], zyx[0]};
 }
+inline void write_zyx(const VoxelCoord& c, std::int32_t* zyx) {
+  zyx[0] = c.z;
+  zyx[1] = c.y;
+  zyx[2] = c.x;
+}
 
 template <class... V>
 std::size_t capacity_bytes(const V&... v) {
@@ -386,10 +391,7 @@ void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> 
 // Writes the (z, y, x) coordinate of `key` to zyx[0..3).
 template <class Scalar>
 void write_zyx(const VoxelGrid<Scalar>& grid, std::uint64_t key, std::int32_t* zyx) {
-  const VoxelCoord c = grid.coord(key);
-  zyx[0] = c.z;
-  zyx[1] = c.y;
-  zyx[2] = c.x;
+  write_zyx(grid.coord(key), zyx);
 }
 
 }  // namespace detail
