@@ -353,11 +353,13 @@ TEST_CASE("Memory follows the occupied voxels, and steady state does not allocat
     (void)mvp::DynamicPooling<float>{}.pool(grid, view4, dynamic, ws);
   };
   run(big_view, four(big, 40000));
-  const std::size_t bytes = ws.capacity_bytes() + mean.capacity_bytes() + split.capacity_bytes() +
-                            cps.capacity_bytes() + hard.capacity_bytes() + dynamic.capacity_bytes();
+  // The first use of the workspace's accessors writes its index array (common.hpp): part of
+  // the warm-up, taken before the capacity is measured.
   const void* pointers[] = {ws.sorted_points().data(), mean.features.data(),
                             split.features.data(),     cps.features.data(),
                             hard.voxels.data(),        dynamic.point_voxel.data()};
+  const std::size_t bytes = ws.capacity_bytes() + mean.capacity_bytes() + split.capacity_bytes() +
+                            cps.capacity_bytes() + hard.capacity_bytes() + dynamic.capacity_bytes();
   run(small_view, four(small, 5000));
   run(big_view, four(big, 40000));
   CHECK(ws.capacity_bytes() + mean.capacity_bytes() + split.capacity_bytes() +
@@ -370,4 +372,27 @@ TEST_CASE("Memory follows the occupied voxels, and steady state does not allocat
   // The workspace is O(points): at most 40 bytes per point of the largest call (Split's two
   // clouds, 80000 points) plus the radix histograms, whatever the grid.
   CHECK(ws.capacity_bytes() <= 40 * 80000 + 16 * 1024);
+}
+
+TEST_CASE("VoxelWorkspace::reserve sizes the sort for every grid that packs its items") {
+  // 42 key bits (2^14 voxels per axis) and 140,000 points (18 index bits, 60 in all): three
+  // 14-bit radix passes, the most histogram counters of any packed grid.
+  const mvp::VoxelGridf grid(mvp::Vec3f(0, 0, 0), mvp::Vec3f(16384, 16384, 16384),
+                             mvp::Vec3f(1, 1, 1));
+  REQUIRE(grid.key_bits() == 42);
+  const std::size_t n = 140000;
+  std::vector<float> points;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float t = float(i);
+    points.insert(points.end(), {std::fmod(t * 7.31f, 16384.f), std::fmod(t * 3.17f, 16384.f),
+                                 std::fmod(t * 0.11f, 16384.f), 1.f});
+  }
+  mvp::VoxelWorkspace ws;
+  ws.reserve(n);
+  const std::size_t reserved = ws.capacity_bytes();
+  mvp::MeanVoxels<float> mean;
+  const mvp::VoxelStats stats = mvp::MeanPooling<float>{}.pool(
+      grid, mvp::PointCloudView::interleaved(points.data(), n, 4), mean, ws);
+  CHECK(stats.inside() == n);
+  CHECK(ws.capacity_bytes() == reserved);
 }

@@ -561,3 +561,61 @@ TEST_CASE("Grids too large for one packed word use the wide sort and stay exact"
     ++v;
   }
 }
+
+// The workspace's view of the last grouping (sorted_points, run_starts, run_keys) equals the
+// oracle's groups after every policy: Mean and Split do not write it while pooling, and the
+// accessors fill it on first use; the others write it themselves. Packed and wide sorts.
+namespace {
+void check_grouping(const mvp::VoxelGrid<double>& grid, const mvp::VoxelWorkspace& ws,
+                    const Groups& groups) {
+  const auto order = ws.sorted_points();
+  const auto start = ws.run_starts();
+  const auto keys = ws.run_keys();
+  REQUIRE(ws.num_voxels() == groups.size());
+  REQUIRE(start.size() == groups.size() + 1);
+  REQUIRE(keys.size() == groups.size());
+  std::size_t v = 0, k = 0;
+  for (const auto& [zyx, points] : groups) {
+    CHECK(start[v] == k);
+    const mvp::VoxelCoord c{std::int32_t(zyx[2]), std::int32_t(zyx[1]), std::int32_t(zyx[0])};
+    CHECK(keys[v] == grid.key(c));
+    for (const std::uint32_t i : points) CHECK(order[k++] == i);
+    ++v;
+  }
+  CHECK(start[v] == k);
+  CHECK(order.size() == k);
+}
+}  // namespace
+
+TEST_CASE("The workspace's grouping equals the oracle after every policy") {
+  const GridSpec wide{
+      {-1048576, -1048576, -32768}, {1048576, 1048576, 32768}, {1, 1, 1}, mvp::Boundary::half_open};
+  for (const GridSpec& spec : {grid_specs[0], grid_specs[2], wide}) {
+    const auto grid = make_grid<double>(spec);
+    std::mt19937 rng(15);
+    Cloud real = random_cloud(rng, 3000, 5, spec, false);
+    Cloud virt = random_cloud(rng, 1000, 16, spec, false);
+    for (std::size_t i = 0; i < 300; ++i)  // shared voxels, also on the wide grid
+      for (std::size_t a = 0; a < 3; ++a) real.at(i, a) = virt.at(i, a) = float(i % 7) + 0.5f;
+    for (std::size_t i = 0; i < virt.n; ++i) virt.at(i, 14) = -1.f;  // virtual points only
+    OracleCounts counts;
+    const Groups one = oracle_groups(grid, {&real}, counts);
+    const Groups two = oracle_groups(grid, {&real, &virt}, counts);
+    const Groups cps = oracle_groups(grid, {&virt}, counts);
+    mvp::VoxelWorkspace ws;
+    mvp::MeanVoxels<double> mean;
+    mvp::SplitVoxels<double> split;
+    mvp::HardVoxels<double> hard;
+    mvp::DynamicVoxels dynamic;
+    (void)mvp::MeanPooling<double>{}.pool(grid, real.view(), mean, ws);
+    check_grouping(grid, ws, one);
+    (void)mvp::SplitPooling<double>{}.pool(grid, real.view(), virt.view(), split, ws);
+    check_grouping(grid, ws, two);
+    (void)mvp::CenterPointSplit<double>{}.pool(grid, virt.view(), split, ws);
+    check_grouping(grid, ws, cps);
+    (void)mvp::HardPooling<double>{4, 100}.pool(grid, real.view(), hard, ws);
+    check_grouping(grid, ws, one);
+    (void)mvp::DynamicPooling<double>{}.pool(grid, virt.view(), dynamic, ws);
+    check_grouping(grid, ws, cps);
+  }
+}

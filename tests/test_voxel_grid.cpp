@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include "mvp/index/voxel_grid.hpp"
 
@@ -61,6 +62,17 @@ TEST_CASE_TEMPLATE("VoxelGrid rejects bad configurations, naming the field", S, 
   CHECK(grid_error<S>(V(0, 0, 0), V(S(4194304), 1, 1), V(1, 1, 1)).find("along x") !=
         std::string::npos);
   CHECK(grid_error<S>(V(0, 0, 0), V(S(2097152), 1, 1), V(1, 1, 1)).empty());
+  // 32-bit batch keys need key_bits() <= 31: 21 + 11 bits do not fit, and the call says why.
+  const mvp::VoxelGrid<S> big(V(0, 0, 0), V(S(2097152), S(2048), 1), V(1, 1, 1));
+  REQUIRE(big.key_bits() == 32);
+  const S x = 1, y = 1, z = S(0.5);
+  std::uint32_t key = 0;
+  try {
+    big.template keys_of<std::uint32_t>(&x, &y, &z, 1, &key);
+    FAIL("keys_of<uint32_t> accepted a 32-bit grid");
+  } catch (const mvp::Error& e) {
+    CHECK(std::string(e.what()).find("key_bits() = 32") != std::string::npos);
+  }
 }
 
 TEST_CASE_TEMPLATE("VoxelGrid presets have the reference dimensions", S, float, double) {
@@ -147,6 +159,8 @@ TEST_CASE_TEMPLATE("VoxelGrid::key_of equals the per-axis oracle on boundary-hea
       std::uniform_real_distribution<double> u(-1.1, 1.1);
       std::uniform_int_distribution<int> kind(0, 9);
       std::size_t inside = 0;
+      std::vector<S> xs, ys, zs;  // every point, for the batch (vectorized) keys_of below
+      std::vector<std::uint64_t> expected;
       for (int t = 0; t < 20000; ++t) {
         float p[3];
         for (int a = 0; a < 3; ++a) {
@@ -170,6 +184,10 @@ TEST_CASE_TEMPLATE("VoxelGrid::key_of equals the per-axis oracle on boundary-hea
         for (int a = 0; a < 3; ++a)
           c[a] = oracle_axis<S>(p[a], lo[a], hi[a], size[a], grid.dims()[std::size_t(a)], closed);
         const std::uint64_t key = grid.key_of(S(p[0]), S(p[1]), S(p[2]));
+        xs.push_back(S(p[0]));
+        ys.push_back(S(p[1]));
+        zs.push_back(S(p[2]));
+        expected.push_back(key);
         if (c[0] && c[1] && c[2]) {
           ++inside;
           REQUIRE(key != mvp::VoxelGrid<S>::invalid_key);
@@ -183,6 +201,19 @@ TEST_CASE_TEMPLATE("VoxelGrid::key_of equals the per-axis oracle on boundary-hea
       }
       CHECK(inside > 5000);  // the mix really exercises both outcomes
       CHECK(inside < 19000);
+      // The batch forms, 64- and 32-bit keys (this grid has 21 key bits), give the same keys;
+      // the 32-bit invalid marker is all ones too.
+      REQUIRE(grid.key_bits() <= 31);
+      std::vector<std::uint64_t> k64(xs.size());
+      std::vector<std::uint32_t> k32(xs.size());
+      grid.keys_of(xs.data(), ys.data(), zs.data(), xs.size(), k64.data());
+      grid.template keys_of<std::uint32_t>(xs.data(), ys.data(), zs.data(), xs.size(), k32.data());
+      CHECK(k64 == expected);
+      std::size_t mismatches = 0;
+      for (std::size_t j = 0; j < xs.size(); ++j)
+        mismatches += expected[j] == mvp::VoxelGrid<S>::invalid_key ? k32[j] != ~std::uint32_t{0}
+                                                                    : k32[j] != expected[j];
+      CHECK(mismatches == 0);
     }
   }
 }

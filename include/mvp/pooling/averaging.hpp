@@ -224,15 +224,16 @@ MVP_ALWAYS_INLINE inline void finish_group(const Sums& sums, const ChannelGroup&
   }
 }
 
-// The loop over voxels, for one choice of sums per group (S1 = NoSums: one group). Source:
-// group(i) in {0, 1} and row(i) (the point's first float) for a global point index i. The sums
-// and counts are locals, one branch per group, so that they stay in registers.
-template <class Scalar, class S0, class S1, class Source>
-void average_runs(const VoxelGrid<Scalar>& grid, const WorkspaceBuffers& b, const Source& src,
-                  const std::array<ChannelGroup, 2>& groups, std::size_t row_stride,
-                  Scalar* features, const std::array<std::int32_t*, 2>& counts,
-                  std::int32_t* coords, S0 s0, S1 s1) {
-  const std::uint32_t* order = b.order.data();
+// The loop over voxels, for one choice of sums per group (S1 = NoSums: one group). Items: the
+// sorted items (common.hpp, PackedItems or WideItems). Source: group(i) in {0, 1} and row(i)
+// (the point's first float) for a global point index i. The sums and counts are locals, one
+// branch per group, so that they stay in registers.
+template <class Scalar, class S0, class S1, class Source, class Items>
+MVP_CLONES void average_runs(const VoxelGrid<Scalar>& grid, const WorkspaceBuffers& b,
+                             const Items& items, const Source& src,
+                             const std::array<ChannelGroup, 2>& groups, std::size_t row_stride,
+                             Scalar* features, const std::array<std::int32_t*, 2>& counts,
+                             std::int32_t* coords, S0 s0, S1 s1) {
   const std::uint32_t* start = b.run_start.data();
   const std::size_t num_sorted = b.num_sorted;
   const ChannelGroup g0 = groups[0], g1 = groups[1];
@@ -241,7 +242,7 @@ void average_runs(const VoxelGrid<Scalar>& grid, const WorkspaceBuffers& b, cons
   // and 64.
   constexpr std::size_t lookahead = 32;
   for (std::size_t v = 0; v < b.num_voxels; ++v) {
-    const VoxelCoord c = grid.coord(b.run_key[v]);
+    const VoxelCoord c = grid.coord(items.key(start[v]));
     write_zyx(c, coords + 3 * v);
     const auto min = grid.voxel_min(c);
     const Corner<Scalar> corner(min.x(), min.y(), min.z());
@@ -253,11 +254,11 @@ void average_runs(const VoxelGrid<Scalar>& grid, const WorkspaceBuffers& b, cons
         // Both lines a row of up to 16 fields may straddle (for a shorter row the second is the
         // first or the next row's: harmless). An address, not a pointer past the cloud:
         // prefetching never faults.
-        const auto ahead = reinterpret_cast<std::uintptr_t>(src.row(order[k + lookahead]));
+        const auto ahead = reinterpret_cast<std::uintptr_t>(src.row(items.index(k + lookahead)));
         prefetch(reinterpret_cast<const void*>(ahead));
         prefetch(reinterpret_cast<const void*>(ahead + 15 * sizeof(float)));
       }
-      const std::uint32_t i = order[k];
+      const std::uint32_t i = items.index(k);
       const float* p = src.row(i);
       if (src.group(i) == 0) {
         ++n0;
@@ -273,14 +274,25 @@ void average_runs(const VoxelGrid<Scalar>& grid, const WorkspaceBuffers& b, cons
   }
 }
 
+// Whether FixedSums can read g's rows: unit field stride, at most 16 raw fields.
+inline bool fits_fixed_sums(const ChannelGroup& g) {
+  return g.field_stride == 1 && g.width <= 16;
+}
+
 // Calls f(FixedSums<Scalar, W>{}) with the smallest W in {4, 8, 16} that holds g's raw fields,
-// or f(DynamicSums) for a group the fixed sums cannot read.
-template <class Scalar, class F>
+// or f(DynamicSums) for a group the fixed sums cannot read, or for every group when Fixed is
+// false (wide items: grids too large for packed items are rare, and DynamicSums gives the
+// same sums, so they are not worth 16 more instantiations of the loop).
+template <bool Fixed, class Scalar, class F>
 void with_sums(const ChannelGroup& g, Scalar* buffer, const F& f) {
-  if (g.field_stride != 1 || g.width > 16) return f(DynamicSums<Scalar>{buffer, g.width});
-  if (g.width <= 4) return f(FixedSums<Scalar, 4>{});
-  if (g.width <= 8) return f(FixedSums<Scalar, 8>{});
-  return f(FixedSums<Scalar, 16>{});
+  if constexpr (!Fixed) {
+    return f(DynamicSums<Scalar>{buffer, g.width});
+  } else {
+    if (!fits_fixed_sums(g)) return f(DynamicSums<Scalar>{buffer, g.width});
+    if (g.width <= 4) return f(FixedSums<Scalar, 4>{});
+    if (g.width <= 8) return f(FixedSums<Scalar, 8>{});
+    return f(FixedSums<Scalar, 16>{});
+  }
 }
 
 // Per-voxel means of the G channel groups over the last grouping in ws (see the top of this
@@ -292,21 +304,31 @@ void average_groups(const VoxelGrid<Scalar>& grid, VoxelWorkspace& ws, const Sou
                     std::int32_t* coords) {
   static_assert(G == 1 || G == 2);
   WorkspaceBuffers& b = WorkspaceAccess::of(ws);
+  // The buffer of DynamicSums, sized only where one is used (so that VoxelWorkspace::reserve
+  // covers the common layouts).
   std::vector<Scalar>& buffer = b.sums<Scalar>();
   std::size_t total = 0;
-  for (const ChannelGroup& g : groups) total += g.width;
-  grow(buffer, total);
+  bool dynamic = b.sorted_wide != nullptr;
+  for (const ChannelGroup& g : groups) {
+    total += g.width;
+    dynamic = dynamic || !fits_fixed_sums(g);
+  }
+  if (dynamic) grow(buffer, total);
   const std::array<ChannelGroup, 2> both{groups[0], groups[G - 1]};
   const std::array<std::int32_t*, 2> both_counts{counts[0], counts[G - 1]};
-  with_sums(groups[0], buffer.data(), [&](auto s0) {
-    if constexpr (G == 1) {
-      average_runs(grid, b, src, both, row_stride, features, both_counts, coords, s0,
-                   NoSums<Scalar>{});
-    } else {
-      with_sums(groups[1], buffer.data() + groups[0].width, [&](auto s1) {
-        average_runs(grid, b, src, both, row_stride, features, both_counts, coords, s0, s1);
-      });
-    }
+  with_items(b, [&](const auto& items) {
+    constexpr bool fixed = std::is_same_v<std::decay_t<decltype(items)>, PackedItems>;
+    with_sums<fixed>(groups[0], buffer.data(), [&](auto s0) {
+      if constexpr (G == 1) {
+        average_runs(grid, b, items, src, both, row_stride, features, both_counts, coords, s0,
+                     NoSums<Scalar>{});
+      } else {
+        with_sums<fixed>(groups[1], buffer.data() + groups[0].width, [&](auto s1) {
+          average_runs(grid, b, items, src, both, row_stride, features, both_counts, coords, s0,
+                       s1);
+        });
+      }
+    });
   });
 }
 

@@ -10,7 +10,10 @@
 // The sort is stable, so inside a voxel the points stay in input order, and voxels come out in
 // increasing key order, i.e. sorted by (z, y, x). There is no per-voxel container, no hash map and
 // no dense grid: the workspace holds O(points) and the outputs O(occupied voxels) values, whatever
-// the grid's extent.
+// the grid's extent. The sort leaves the sorted items and the first item of each voxel's run
+// in the workspace, and the policies read point indices and keys straight from the items
+// (PackedItems, WideItems); the separate index array and per-voxel keys of the public
+// accessors (sorted_points(), run_keys()) are only written when a caller asks for them.
 //
 // Point indices: with two clouds (SplitPooling), the points of the second follow those of the
 // first (global index = first.size() + j).
@@ -37,6 +40,7 @@
 #include <utility>
 #include <vector>
 
+#include "mvp/core/compiler.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/index/voxel_grid.hpp"
@@ -69,15 +73,21 @@ struct WorkspaceBuffers {
   std::vector<std::uint64_t> items, scratch;       // packed key << index_bits | index
   std::vector<WideItem> wide_items, wide_scratch;  // the same for very large grids
   std::vector<std::uint32_t> histogram;            // radix digit counts, all passes
-  std::vector<std::uint32_t> order;                // sorted global point indices
-  std::vector<std::uint32_t> run_start;            // voxel v: order[run_start[v] .. [v+1])
-  std::vector<std::uint64_t> run_key;              // voxel v's key
+  std::vector<std::uint32_t> run_start;            // voxel v: sorted items [run_start[v], [v+1])
+  std::vector<std::uint32_t> order;                // sorted global point indices (materialize)
+  std::vector<std::uint64_t> run_key;              // voxel v's key (materialize)
   std::vector<std::uint32_t> selected;             // HardPooling: voxels kept, output order
   std::vector<std::int32_t> point_voxel;           // HardPooling first_seen: voxel of a point
   std::vector<float> sums_float;                   // averaging.hpp: sums of planar or wide rows
   std::vector<double> sums_double;
   std::size_t num_sorted = 0;  // points in order
   std::size_t num_voxels = 0;  // runs
+  // The last sort's result, in items or scratch (packed, index_bits > 0) or in wide_items or
+  // wide_scratch (sorted_wide); order and run_key hold it too once materialized is true.
+  const std::uint64_t* sorted = nullptr;
+  const WideItem* sorted_wide = nullptr;
+  int index_bits = 0;
+  bool materialized = true;
 
   template <class Scalar>
   std::vector<Scalar>& sums() {
@@ -110,6 +120,77 @@ std::size_t capacity_bytes(const V&... v) {
   return ((v.capacity() * sizeof(typename V::value_type)) + ... + std::size_t{0});
 }
 
+// Digit layout of an LSD radix sort of n items over key_bits bits: as few passes as digits of
+// at most max_width(n) bits allow. A pass costs a read and a scattered write of every item; a
+// bucket costs a counter to clear and sum. Large inputs take 14-bit digits (16 K counters, 64
+// KB per pass, in L2): the CenterPoint grid's 28 key bits in 2 passes instead of 3, measured
+// 10 % faster on 370 K points (docs/BENCHMARKS.md). Small inputs keep 11-bit digits, whose
+// counters stay in L1 and cost little to clear next to few items.
+struct RadixPlan {
+  static constexpr int max_width_small = 11, max_width_large = 14;
+  static constexpr std::size_t large = std::size_t{1} << 17;  // items
+  static constexpr int max_width(std::size_t n) {
+    return n >= large ? max_width_large : max_width_small;
+  }
+
+  int passes = 0, width = 0;
+  std::size_t buckets = 1;
+  std::uint64_t mask = 0;
+  constexpr RadixPlan(int key_bits, std::size_t n) {
+    if (key_bits == 0) return;
+    const int max = max_width(n);
+    passes = (key_bits + max - 1) / max;
+    width = (key_bits + passes - 1) / passes;
+    buckets = std::size_t{1} << width;
+    mask = buckets - 1;
+  }
+  // Histogram counters of the sort: one histogram per pass.
+  constexpr std::size_t counters() const { return buckets * static_cast<std::size_t>(passes); }
+  // The most counters any grid (at most 63 key bits) needs: 4 passes of 14 bits, for 43 to 56
+  // key bits and large inputs.
+  static constexpr std::size_t max_counters() {
+    std::size_t most = 0;
+    for (int bits = 0; bits <= 63; ++bits)
+      for (const std::size_t n : {std::size_t{0}, large})
+        most = std::max(most, RadixPlan(bits, n).counters());
+    return most;
+  }
+};
+
+// Views of the sorted items: item k's global point index and voxel key.
+struct PackedItems {
+  const std::uint64_t* items;
+  int index_bits;
+  std::uint32_t index(std::size_t k) const {
+    return static_cast<std::uint32_t>(items[k] & ((std::uint64_t{1} << index_bits) - 1));
+  }
+  std::uint64_t key(std::size_t k) const { return items[k] >> index_bits; }
+};
+struct WideItems {
+  const WideItem* items;
+  std::uint32_t index(std::size_t k) const { return items[k].index; }
+  std::uint64_t key(std::size_t k) const { return items[k].key; }
+};
+
+// f(PackedItems) or f(WideItems) for the last sort of b.
+template <class F>
+decltype(auto) with_items(const WorkspaceBuffers& b, const F& f) {
+  if (b.sorted_wide != nullptr) return f(WideItems{b.sorted_wide});
+  return f(PackedItems{b.sorted, b.index_bits});
+}
+
+// Writes order and run_key of the last sort, once.
+inline void materialize(WorkspaceBuffers& b) {
+  if (b.materialized) return;
+  grow(b.order, b.num_sorted);
+  grow(b.run_key, b.num_voxels);
+  with_items(b, [&](const auto& items) {
+    for (std::size_t k = 0; k < b.num_sorted; ++k) b.order[k] = items.index(k);
+    for (std::size_t v = 0; v < b.num_voxels; ++v) b.run_key[v] = items.key(b.run_start[v]);
+  });
+  b.materialized = true;
+}
+
 }  // namespace detail
 
 class VoxelWorkspace {
@@ -126,8 +207,7 @@ class VoxelWorkspace {
     detail::grow(b.run_key, num_points);
     detail::grow(b.selected, num_points);
     detail::grow(b.point_voxel, num_points);
-    // At most 63 key bits: 6 passes of 11-bit digits, or 5 of 13 (14-bit digits, large inputs).
-    detail::grow(b.histogram, std::max<std::size_t>(6 << 11, 5 << 13));
+    detail::grow(b.histogram, detail::RadixPlan::max_counters());
   }
   // Bytes held (capacity, not size) by the workspace.
   std::size_t capacity_bytes() const {
@@ -138,17 +218,25 @@ class VoxelWorkspace {
   }
   // The last grouping: global point indices sorted by (voxel key, index), and per occupied
   // voxel v (in key order) its key and its points sorted_points()[run_starts()[v] ..
-  // run_starts()[v + 1]).
-  std::span<const std::uint32_t> sorted_points() const { return {b_.order.data(), b_.num_sorted}; }
+  // run_starts()[v + 1]). The first call of sorted_points() or run_keys() after a policy
+  // writes them from the sort's items (O(points); the policies themselves do not need them), so
+  // these const accessors are no more thread-safe than the other uses of a workspace.
+  std::span<const std::uint32_t> sorted_points() const {
+    detail::materialize(b_);
+    return {b_.order.data(), b_.num_sorted};
+  }
   std::size_t num_voxels() const { return b_.num_voxels; }
   std::span<const std::uint32_t> run_starts() const {
     return {b_.run_start.data(), b_.num_sorted == 0 ? 0 : b_.num_voxels + 1};
   }
-  std::span<const std::uint64_t> run_keys() const { return {b_.run_key.data(), b_.num_voxels}; }
+  std::span<const std::uint64_t> run_keys() const {
+    detail::materialize(b_);
+    return {b_.run_key.data(), b_.num_voxels};
+  }
 
  private:
   friend struct detail::WorkspaceAccess;
-  detail::WorkspaceBuffers b_;
+  mutable detail::WorkspaceBuffers b_;  // mutable: the accessors above materialize
 };
 
 // The per-voxel part shared by the averaging outputs (MeanVoxels, SplitVoxels): one row of
@@ -198,63 +286,23 @@ struct WorkspaceAccess {
   static const WorkspaceBuffers& of(const VoxelWorkspace& ws) { return ws.b_; }
 };
 
-// Digit layout of an LSD radix sort of n items over key_bits bits: as few passes as digits of
-// at most max_width(n) bits allow. A pass costs a read and a scattered write of every item; a
-// bucket costs a counter to clear and sum. Large inputs take 14-bit digits (16 K counters, 64
-// KB per pass, in L2): the CenterPoint grid's 28 key bits in 2 passes instead of 3, measured
-// 10 % faster on 370 K points (docs/BENCHMARKS.md). Small inputs keep 11-bit digits, whose
-// counters stay in L1 and cost little to clear next to few items.
-struct RadixPlan {
-  static constexpr int max_width_small = 11, max_width_large = 14;
-  static constexpr std::size_t large = std::size_t{1} << 17;  // items
-  static int max_width(std::size_t n) { return n >= large ? max_width_large : max_width_small; }
-
-  int passes = 0, width = 0;
-  std::size_t buckets = 1;
-  std::uint64_t mask = 0;
-  RadixPlan(int key_bits, std::size_t n) {
-    if (key_bits == 0) return;
-    const int max = max_width(n);
-    passes = (key_bits + max - 1) / max;
-    width = (key_bits + passes - 1) / passes;
-    buckets = std::size_t{1} << width;
-    mask = buckets - 1;
-  }
-};
-
-template <int Passes>
-void count_digits_n(const RadixPlan& plan, std::uint32_t* hist, std::uint64_t key) {
-  for (int p = 0; p < Passes; ++p)
-    ++hist[static_cast<std::size_t>(p) * plan.buckets + ((key >> (p * plan.width)) & plan.mask)];
-}
-
-// Adds key's digits to the histograms of every pass (the pass count unrolled: 63 key bits
-// need at most 6 passes).
-inline void count_digits(const RadixPlan& plan, std::uint32_t* hist, std::uint64_t key) {
-  switch (plan.passes) {
-    case 0:
-      return;
-    case 1:
-      return count_digits_n<1>(plan, hist, key);
-    case 2:
-      return count_digits_n<2>(plan, hist, key);
-    case 3:
-      return count_digits_n<3>(plan, hist, key);
-    case 4:
-      return count_digits_n<4>(plan, hist, key);
-    case 5:
-      return count_digits_n<5>(plan, hist, key);
-    default:
-      return count_digits_n<6>(plan, hist, key);
-  }
+// f.template operator()<P>() for P = passes, 0 <= passes <= 6 (RadixPlan: at most 63 key bits).
+template <int P = 0, class F>
+void with_passes(int passes, const F& f) {
+  if constexpr (P == 6)
+    f.template operator()<6>();
+  else if (passes == P)
+    f.template operator()<P>();
+  else
+    with_passes<P + 1>(passes, f);
 }
 
 // Stable LSD radix sort of the n items of a (b holds n more) whose histograms hist (plan.passes
 // x plan.buckets counts of digit(item, pass * width, mask)) were counted by the caller while
 // producing the items. Returns the array that holds the result (a or b).
 template <class Item, class Digit>
-Item* radix_sort(Item* a, Item* b, std::size_t n, const RadixPlan& plan, std::uint32_t* hist,
-                 const Digit& digit) {
+MVP_CLONES Item* radix_sort(Item* a, Item* b, std::size_t n, const RadixPlan& plan,
+                            std::uint32_t* hist, const Digit& digit) {
   if (n < 2) return a;
   for (int p = 0; p < plan.passes; ++p) {
     std::uint32_t* h = hist + static_cast<std::size_t>(p) * plan.buckets;
@@ -268,9 +316,91 @@ Item* radix_sort(Item* a, Item* b, std::size_t n, const RadixPlan& plan, std::ui
   return a;
 }
 
-// Groups the points of `clouds` by voxel into ws (order, run_start, run_key) and fills the
-// point counts of stats (everything else zero). accept(cloud_index, row) is asked for every
-// inside point; a point it refuses is counted in stats.rejected and left out.
+// The key pass of sort_points: the items of the inside, accepted points in increasing global
+// index (so that the stable sort orders by (key, index)), with the radix histograms of all
+// Passes counted on the way; returns their number and fills the skip counts of stats. Keys
+// are computed a block at a time so that VoxelGrid::keys_of vectorizes, in Key = 32-bit lanes
+// where the grid allows it.
+template <int Passes, class Key, class Scalar, class Accept>
+MVP_CLONES std::size_t collect_items(const VoxelGrid<Scalar>& grid,
+                                     std::span<const PointCloudView> clouds, const RadixPlan& plan,
+                                     int index_bits, bool packed, WorkspaceBuffers& b,
+                                     std::uint32_t* hist, VoxelStats& stats, const Accept& accept) {
+  constexpr std::size_t block = 256;
+  constexpr Key invalid = ~Key{0};
+  std::array<Scalar, block> xs, ys, zs;
+  std::array<Key, block> keys;
+  // Locals, not b's or stats' members: the item stores could alias those.
+  std::uint64_t* items = b.items.data();
+  WideItem* wide = b.wide_items.data();
+  const int width = plan.width;
+  const std::uint64_t mask = plan.mask;
+  const std::size_t buckets = plan.buckets;
+  std::size_t count = 0, non_finite = 0, out_of_range = 0, rejected = 0;
+  std::uint32_t base = 0;
+  for (std::size_t c = 0; c < clouds.size(); ++c) {
+    const PointCloudView& cloud = clouds[c];
+    const float* data = cloud.data();
+    const std::size_t n = cloud.size(), ps = cloud.point_stride(), fs = cloud.field_stride();
+    for (std::size_t i0 = 0; i0 < n; i0 += block) {
+      const std::size_t m = std::min(block, n - i0);
+      for (std::size_t j = 0; j < m; ++j) {
+        const float* p = data + (i0 + j) * ps;
+        xs[j] = Scalar(p[0]);
+        ys[j] = Scalar(p[fs]);
+        zs[j] = Scalar(p[2 * fs]);
+      }
+      grid.keys_of(xs.data(), ys.data(), zs.data(), m, keys.data());
+      for (std::size_t j = 0; j < m; ++j) {
+        if (keys[j] == invalid) {
+          if (std::isfinite(xs[j]) && std::isfinite(ys[j]) && std::isfinite(zs[j]))
+            ++out_of_range;
+          else
+            ++non_finite;
+          continue;
+        }
+        if (!accept(c, data + (i0 + j) * ps)) {
+          ++rejected;
+          continue;
+        }
+        const std::uint64_t key = keys[j];
+        const std::uint32_t index = base + static_cast<std::uint32_t>(i0 + j);
+        if (packed)
+          items[count++] = (key << index_bits) | index;
+        else
+          wide[count++] = WideItem{key, index};
+        for (int q = 0; q < Passes; ++q)
+          ++hist[static_cast<std::size_t>(q) * buckets + ((key >> (q * width)) & mask)];
+      }
+    }
+    base += static_cast<std::uint32_t>(n);
+  }
+  stats.non_finite = non_finite;
+  stats.out_of_range = out_of_range;
+  stats.rejected = rejected;
+  return count;
+}
+
+// Fills run_start[0 .. runs] with the first item of each run of equal keys (and n at the end);
+// returns runs. Branch-free: always write, advance when the key changes (n + 1 entries suffice).
+template <class Items>
+MVP_CLONES std::size_t find_runs(const Items& items, std::size_t n, std::uint32_t* run_start) {
+  std::size_t runs = 0;
+  std::uint64_t previous = ~std::uint64_t{0};  // never a key
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint64_t key = items.key(k);
+    run_start[runs] = static_cast<std::uint32_t>(k);
+    runs += static_cast<std::size_t>(key != previous);
+    previous = key;
+  }
+  run_start[runs] = static_cast<std::uint32_t>(n);
+  return runs;
+}
+
+// Groups the points of `clouds` by voxel into ws (the sorted items and run_start; order and
+// run_key on materialize) and fills the point counts of stats (everything else zero).
+// accept(cloud_index, row) is asked for every inside point; a point it refuses is counted in
+// stats.rejected and left out.
 template <class Scalar, class Accept>
 void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> clouds,
                  VoxelWorkspace& ws, VoxelStats& stats, const Accept& accept) {
@@ -293,93 +423,49 @@ void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> 
     grow(b.wide_scratch, total);
   }
   const RadixPlan plan(key_bits, total);
-  const std::size_t hist_size = plan.buckets * static_cast<std::size_t>(plan.passes);
+  const std::size_t hist_size = plan.counters();
   grow(b.histogram, hist_size);
   std::uint32_t* hist = b.histogram.data();
   std::fill(hist, hist + hist_size, 0u);
 
-  // Keys of the inside points in increasing global index (so the stable sort orders by (key,
-  // index)), computed a block at a time so that VoxelGrid::keys_of vectorizes, with the radix
-  // histograms counted on the way.
-  constexpr std::size_t block = 256;
-  std::array<Scalar, block> xs, ys, zs;
-  std::array<std::uint64_t, block> keys;
+  // The pass count and the key width as template arguments: the digit counting unrolled, 32-bit
+  // keys for grids of at most 31 key bits (at most 3 passes; more bits take at least 3).
   std::size_t count = 0;
-  std::uint32_t base = 0;
-  for (std::size_t c = 0; c < clouds.size(); ++c) {
-    const PointCloudView& cloud = clouds[c];
-    const float* data = cloud.data();
-    const std::size_t n = cloud.size(), ps = cloud.point_stride(), fs = cloud.field_stride();
-    for (std::size_t i0 = 0; i0 < n; i0 += block) {
-      const std::size_t m = std::min(block, n - i0);
-      for (std::size_t j = 0; j < m; ++j) {
-        const float* p = data + (i0 + j) * ps;
-        xs[j] = Scalar(p[0]);
-        ys[j] = Scalar(p[fs]);
-        zs[j] = Scalar(p[2 * fs]);
-      }
-      grid.keys_of(xs.data(), ys.data(), zs.data(), m, keys.data());
-      for (std::size_t j = 0; j < m; ++j) {
-        const std::uint64_t key = keys[j];
-        if (key == VoxelGrid<Scalar>::invalid_key) {
-          if (std::isfinite(xs[j]) && std::isfinite(ys[j]) && std::isfinite(zs[j]))
-            ++stats.out_of_range;
-          else
-            ++stats.non_finite;
-          continue;
-        }
-        if (!accept(c, data + (i0 + j) * ps)) {
-          ++stats.rejected;
-          continue;
-        }
-        const std::uint32_t index = base + static_cast<std::uint32_t>(i0 + j);
-        if (packed)
-          b.items[count++] = (key << index_bits) | index;
-        else
-          b.wide_items[count++] = WideItem{key, index};
-        count_digits(plan, hist, key);
-      }
-    }
-    base += static_cast<std::uint32_t>(n);
-  }
+  with_passes(plan.passes, [&]<int Passes>() {
+    const auto collect = [&]<class Key>() {
+      count = collect_items<Passes, Key>(grid, clouds, plan, index_bits, packed, b, hist, stats,
+                                         accept);
+    };
+    if constexpr (Passes <= 2)
+      collect.template operator()<std::uint32_t>();
+    else if constexpr (Passes >= 4)
+      collect.template operator()<std::uint64_t>();
+    else if (key_bits <= 31)
+      collect.template operator()<std::uint32_t>();
+    else
+      collect.template operator()<std::uint64_t>();
+  });
 
-  grow(b.order, count);
-  grow(b.run_start, count + 1);
-  grow(b.run_key, count);
-  std::uint32_t* order = b.order.data();
-  std::uint32_t* run_start = b.run_start.data();
-  std::uint64_t* run_key = b.run_key.data();
-  std::size_t runs = 0;
-  std::uint64_t previous = VoxelGrid<Scalar>::invalid_key;  // never a key
-  // Branch-free run detection: always write, advance when the key changes (capacity suffices).
-  auto emit = [&](std::size_t k, std::uint64_t key, std::uint32_t index) {
-    order[k] = index;
-    run_start[runs] = static_cast<std::uint32_t>(k);
-    run_key[runs] = key;
-    runs += static_cast<std::size_t>(key != previous);
-    previous = key;
-  };
   if (packed) {
-    const std::uint64_t* sorted =
-        radix_sort(b.items.data(), b.scratch.data(), count, plan, hist,
-                   [index_bits](std::uint64_t item, int shift, std::uint64_t mask) {
-                     return static_cast<std::size_t>((item >> (index_bits + shift)) & mask);
-                   });
-    const std::uint64_t index_mask = (std::uint64_t{1} << index_bits) - 1;
-    for (std::size_t k = 0; k < count; ++k)
-      emit(k, sorted[k] >> index_bits, static_cast<std::uint32_t>(sorted[k] & index_mask));
+    b.sorted = radix_sort(b.items.data(), b.scratch.data(), count, plan, hist,
+                          [index_bits](std::uint64_t item, int shift, std::uint64_t mask) {
+                            return static_cast<std::size_t>((item >> (index_bits + shift)) & mask);
+                          });
+    b.sorted_wide = nullptr;
+    b.index_bits = index_bits;
   } else {
-    const WideItem* sorted =
-        radix_sort(b.wide_items.data(), b.wide_scratch.data(), count, plan, hist,
-                   [](const WideItem& item, int shift, std::uint64_t mask) {
-                     return static_cast<std::size_t>((item.key >> shift) & mask);
-                   });
-    for (std::size_t k = 0; k < count; ++k) emit(k, sorted[k].key, sorted[k].index);
+    b.sorted_wide = radix_sort(b.wide_items.data(), b.wide_scratch.data(), count, plan, hist,
+                               [](const WideItem& item, int shift, std::uint64_t mask) {
+                                 return static_cast<std::size_t>((item.key >> shift) & mask);
+                               });
+    b.sorted = nullptr;
   }
-  run_start[runs] = static_cast<std::uint32_t>(count);
+  grow(b.run_start, count + 1);
   b.num_sorted = count;
-  b.num_voxels = runs;
-  stats.num_voxels = runs;
+  b.num_voxels =
+      with_items(b, [&](const auto& items) { return find_runs(items, count, b.run_start.data()); });
+  b.materialized = false;
+  stats.num_voxels = b.num_voxels;
 }
 
 template <class Scalar>

@@ -42,20 +42,22 @@ struct DynamicPooling {
                   VoxelWorkspace& ws) const {
     VoxelStats stats;
     detail::sort_points(grid, std::span<const PointCloudView>(&cloud, 1), ws, stats);
-    const std::span<const std::uint32_t> order = ws.sorted_points(), start = ws.run_starts();
-    const std::span<const std::uint64_t> keys = ws.run_keys();
-    const std::size_t m = ws.num_voxels();
+    const detail::WorkspaceBuffers& b = detail::WorkspaceAccess::of(ws);
+    const std::uint32_t* start = b.run_start.data();
+    const std::size_t m = b.num_voxels;
     out.num_voxels = m;
     out.point_voxel.resize(cloud.size());
     out.coords.resize(3 * m);
     out.num_points.resize(m);
     std::fill(out.point_voxel.begin(), out.point_voxel.end(), -1);
-    for (std::size_t v = 0; v < m; ++v) {
-      for (std::size_t k = start[v]; k < start[v + 1]; ++k)
-        out.point_voxel[order[k]] = static_cast<std::int32_t>(v);
-      out.num_points[v] = static_cast<std::int32_t>(start[v + 1] - start[v]);
-      detail::write_zyx(grid, keys[v], out.coords.data() + 3 * v);
-    }
+    detail::with_items(b, [&](const auto& items) {
+      for (std::size_t v = 0; v < m; ++v) {
+        for (std::size_t k = start[v]; k < start[v + 1]; ++k)
+          out.point_voxel[items.index(k)] = static_cast<std::int32_t>(v);
+        out.num_points[v] = static_cast<std::int32_t>(start[v + 1] - start[v]);
+        detail::write_zyx(grid, items.key(start[v]), out.coords.data() + 3 * v);
+      }
+    });
     return stats;
   }
 };

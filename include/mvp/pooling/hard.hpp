@@ -81,8 +81,16 @@ struct HardPooling {
     VoxelStats stats;
     detail::sort_points(grid, std::span<const PointCloudView>(&cloud, 1), ws, stats);
     detail::WorkspaceBuffers& b = detail::WorkspaceAccess::of(ws);
+    detail::with_items(b, [&](const auto& items) { fill(grid, cloud, items, b, out, stats); });
+    return stats;
+  }
+
+ private:
+  // The output of the grouping in b, whose sorted items are `items` (common.hpp).
+  template <class Items>
+  void fill(const VoxelGrid<Scalar>& grid, const PointCloudView& cloud, const Items& items,
+            detail::WorkspaceBuffers& b, Output& out, VoxelStats& stats) const {
     const std::size_t all = b.num_voxels, m = std::min(all, max_voxels);
-    const std::uint32_t* order_of = b.order.data();
     const std::uint32_t* start = b.run_start.data();
 
     // selected[j] = the run (voxel of the sort) that becomes output voxel j.
@@ -95,13 +103,13 @@ struct HardPooling {
       detail::grow(b.point_voxel, n);
       std::fill(b.point_voxel.begin(), b.point_voxel.begin() + std::ptrdiff_t(n), -1);
       for (std::size_t r = 0; r < all; ++r)
-        b.point_voxel[order_of[start[r]]] = static_cast<std::int32_t>(r);
+        b.point_voxel[items.index(start[r])] = static_cast<std::int32_t>(r);
       detail::grow(b.selected, all);
       std::size_t j = 0;
       for (std::size_t i = 0; i < n && j < all; ++i)
         if (b.point_voxel[i] >= 0) b.selected[j++] = static_cast<std::uint32_t>(b.point_voxel[i]);
       if (order == VoxelOrder::first_seen_det3d && all > max_voxels)
-        stop = order_of[start[b.selected[max_voxels]]];
+        stop = items.index(start[b.selected[max_voxels]]);
       selected = b.selected.data();
     }
 
@@ -120,7 +128,7 @@ struct HardPooling {
       Scalar* dst = out.voxels.data() + v * p_max * c;
       std::size_t j = 0;
       for (std::size_t k = start[r]; k < start[r + 1] && j < p_max; ++k) {
-        const std::uint32_t i = order_of[k];
+        const std::uint32_t i = items.index(k);
         if (i >= stop) break;  // indices grow along a run
         const float* p = data + std::size_t{i} * ps;
         for (std::size_t f = 0; f < c; ++f) dst[j * c + f] = Scalar(p[f * fs]);
@@ -129,11 +137,10 @@ struct HardPooling {
       std::fill(dst + j * c, dst + p_max * c, Scalar(0));
       out.num_points[v] = static_cast<std::int32_t>(j);
       stored += j;
-      detail::write_zyx(grid, b.run_key[r], out.coords.data() + 3 * v);
+      detail::write_zyx(grid, items.key(start[r]), out.coords.data() + 3 * v);
     }
     stats.dropped_voxels = all - m;
     stats.dropped_points = b.num_sorted - stored;
-    return stats;
   }
 };
 
