@@ -608,7 +608,15 @@ TEST_CASE("The workspace's grouping equals the oracle after every policy") {
     mvp::HardVoxels<double> hard;
     mvp::DynamicVoxels dynamic;
     (void)mvp::MeanPooling<double>{}.pool(grid, real.view(), mean, ws);
+    ws.reserve(200000);  // moves the sorted items before the accessors first read them
     check_grouping(grid, ws, one);
+    (void)mvp::SplitPooling<double>{}.pool(grid, real.view(), virt.view(), split, ws);
+    {
+      // A copy holds its own grouping: the original pooling again changes nothing in it.
+      const mvp::VoxelWorkspace copy = ws;
+      (void)mvp::MeanPooling<double>{}.pool(grid, virt.view(), mean, ws);
+      check_grouping(grid, copy, two);
+    }
     (void)mvp::SplitPooling<double>{}.pool(grid, real.view(), virt.view(), split, ws);
     check_grouping(grid, ws, two);
     (void)mvp::CenterPointSplit<double>{}.pool(grid, virt.view(), split, ws);

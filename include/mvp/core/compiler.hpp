@@ -10,15 +10,19 @@
 #endif
 
 // MVP_CLONES: the function is compiled twice, for AVX2 and for the build's own target, and the
-// dynamic loader picks one per process from the CPU (GCC's target_clones, an ELF ifunc). On
-// the voxel pooling loops (common.hpp, averaging.hpp) the AVX2 copies are 8 to 17 % faster
-// (docs/BENCHMARKS.md) while the default build still runs on any x86-64. "avx2" does not
-// include FMA, so no a * b + c is contracted differently: both copies give the same bits.
-// Empty where it cannot help or work: a build that already targets AVX2, other architectures
-// and object formats, Clang (no target_clones on templates as of Clang 14), or with
-// MVP_NO_CLONES defined (the sanitizer CI job does, to test the baseline copies).
+// dynamic loader picks one per process from the CPU (GCC's target_clones, a glibc ifunc). On
+// the voxel pooling loops (common.hpp, averaging.hpp) the AVX2 copies were 1.5 to 8 % faster
+// for Split by the median repetition of alternating runs, more by the fastest (docs/
+// BENCHMARKS.md), while the default build still runs on any x86-64. "avx2" does not include
+// FMA, so no a * b + c is contracted differently: both copies give the same bits, and
+// translation units built with and without clones may be mixed. Empty where it cannot help or
+// work: a build that already targets AVX2, other architectures, C libraries without ifunc
+// (musl), Clang (no target_clones on templates as of Clang 14), or with MVP_NO_CLONES defined
+// (the sanitizer CI job does, to test the baseline copies).
+#include <cstddef>  // defines __GLIBC__ on glibc systems
+
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
-    !defined(__AVX2__) && !defined(MVP_NO_CLONES)
+    defined(__GLIBC__) && !defined(__AVX2__) && !defined(MVP_NO_CLONES)
 #define MVP_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define MVP_CLONES

@@ -308,22 +308,24 @@ void average_groups(const VoxelGrid<Scalar>& grid, VoxelWorkspace& ws, const Sou
   // covers the common layouts).
   std::vector<Scalar>& buffer = b.sums<Scalar>();
   std::size_t total = 0;
-  bool dynamic = b.sorted_wide != nullptr;
+  bool dynamic = b.wide;
   for (const ChannelGroup& g : groups) {
     total += g.width;
     dynamic = dynamic || !fits_fixed_sums(g);
   }
   if (dynamic) grow(buffer, total);
+  Scalar* const sums0 = dynamic ? buffer.data() : nullptr;
+  Scalar* const sums1 = dynamic ? buffer.data() + groups[0].width : nullptr;
   const std::array<ChannelGroup, 2> both{groups[0], groups[G - 1]};
   const std::array<std::int32_t*, 2> both_counts{counts[0], counts[G - 1]};
   with_items(b, [&](const auto& items) {
     constexpr bool fixed = std::is_same_v<std::decay_t<decltype(items)>, PackedItems>;
-    with_sums<fixed>(groups[0], buffer.data(), [&](auto s0) {
+    with_sums<fixed>(groups[0], sums0, [&](auto s0) {
       if constexpr (G == 1) {
         average_runs(grid, b, items, src, both, row_stride, features, both_counts, coords, s0,
                      NoSums<Scalar>{});
       } else {
-        with_sums<fixed>(groups[1], buffer.data() + groups[0].width, [&](auto s1) {
+        with_sums<fixed>(groups[1], sums1, [&](auto s1) {
           average_runs(grid, b, items, src, both, row_stride, features, both_counts, coords, s0,
                        s1);
         });

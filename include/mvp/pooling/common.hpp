@@ -82,11 +82,11 @@ struct WorkspaceBuffers {
   std::vector<double> sums_double;
   std::size_t num_sorted = 0;  // points in order
   std::size_t num_voxels = 0;  // runs
-  // The last sort's result, in items or scratch (packed, index_bits > 0) or in wide_items or
-  // wide_scratch (sorted_wide); order and run_key hold it too once materialized is true.
-  const std::uint64_t* sorted = nullptr;
-  const WideItem* sorted_wide = nullptr;
-  int index_bits = 0;
+  // Where the last sort's result is: items or scratch (packed words of index_bits index bits),
+  // or wide_items or wide_scratch (wide). A buffer, not a pointer: reserve() may move it.
+  // order and run_key hold the result too once materialized is true.
+  bool wide = false, in_scratch = false;
+  int index_bits = 1;
   bool materialized = true;
 
   template <class Scalar>
@@ -146,8 +146,8 @@ struct RadixPlan {
   }
   // Histogram counters of the sort: one histogram per pass.
   constexpr std::size_t counters() const { return buckets * static_cast<std::size_t>(passes); }
-  // The most counters any grid (at most 63 key bits) needs: 4 passes of 14 bits, for 43 to 56
-  // key bits and large inputs.
+  // The most counters any grid (at most 63 key bits) needs: 4 passes of 14 bits (53 to 56 key
+  // bits, large inputs).
   static constexpr std::size_t max_counters() {
     std::size_t most = 0;
     for (int bits = 0; bits <= 63; ++bits)
@@ -175,8 +175,8 @@ struct WideItems {
 // f(PackedItems) or f(WideItems) for the last sort of b.
 template <class F>
 decltype(auto) with_items(const WorkspaceBuffers& b, const F& f) {
-  if (b.sorted_wide != nullptr) return f(WideItems{b.sorted_wide});
-  return f(PackedItems{b.sorted, b.index_bits});
+  if (b.wide) return f(WideItems{(b.in_scratch ? b.wide_scratch : b.wide_items).data()});
+  return f(PackedItems{(b.in_scratch ? b.scratch : b.items).data(), b.index_bits});
 }
 
 // Writes order and run_key of the last sort, once.
@@ -411,6 +411,9 @@ void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> 
     fail("voxel pooling: ", total, " points in total exceed the 32-bit index range");
   stats = VoxelStats{};
   stats.num_points = total;
+  // The previous grouping is gone from here on (also if this call throws).
+  b.num_sorted = b.num_voxels = 0;
+  b.materialized = true;
 
   const int key_bits = grid.key_bits();
   const int index_bits = std::max(1, int(std::bit_width(total)));
@@ -446,19 +449,19 @@ void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> 
       collect.template operator()<std::uint64_t>();
   });
 
+  b.wide = !packed;
+  b.index_bits = index_bits;
   if (packed) {
-    b.sorted = radix_sort(b.items.data(), b.scratch.data(), count, plan, hist,
-                          [index_bits](std::uint64_t item, int shift, std::uint64_t mask) {
-                            return static_cast<std::size_t>((item >> (index_bits + shift)) & mask);
-                          });
-    b.sorted_wide = nullptr;
-    b.index_bits = index_bits;
+    b.in_scratch =
+        radix_sort(b.items.data(), b.scratch.data(), count, plan, hist,
+                   [index_bits](std::uint64_t item, int shift, std::uint64_t mask) {
+                     return static_cast<std::size_t>((item >> (index_bits + shift)) & mask);
+                   }) != b.items.data();
   } else {
-    b.sorted_wide = radix_sort(b.wide_items.data(), b.wide_scratch.data(), count, plan, hist,
-                               [](const WideItem& item, int shift, std::uint64_t mask) {
-                                 return static_cast<std::size_t>((item.key >> shift) & mask);
-                               });
-    b.sorted = nullptr;
+    b.in_scratch = radix_sort(b.wide_items.data(), b.wide_scratch.data(), count, plan, hist,
+                              [](const WideItem& item, int shift, std::uint64_t mask) {
+                                return static_cast<std::size_t>((item.key >> shift) & mask);
+                              }) != b.wide_items.data();
   }
   grow(b.run_start, count + 1);
   b.num_sorted = count;
