@@ -375,17 +375,17 @@ TEST_CASE("Memory follows the occupied voxels, and steady state does not allocat
 }
 
 TEST_CASE("VoxelWorkspace::reserve sizes the sort for every grid that packs its items") {
-  // 42 key bits (2^14 voxels per axis) and 140,000 points (18 index bits, 60 in all): three
-  // 14-bit radix passes, the most histogram counters of any packed grid.
-  const mvp::VoxelGridf grid(mvp::Vec3f(0, 0, 0), mvp::Vec3f(16384, 16384, 16384),
+  // 44 key bits (2^14 x 2^14 x 2^16 voxels) and 140,000 points (18 index bits, 62 in all): 14 +
+  // 14 + 16-bit radix passes, the most histogram counters of any packed grid.
+  const mvp::VoxelGridf grid(mvp::Vec3f(0, 0, 0), mvp::Vec3f(16384, 16384, 65536),
                              mvp::Vec3f(1, 1, 1));
-  REQUIRE(grid.key_bits() == 42);
+  REQUIRE(grid.key_bits() == 44);
   const std::size_t n = 140000;
   std::vector<float> points;
   for (std::size_t i = 0; i < n; ++i) {
     const float t = float(i);
     points.insert(points.end(), {std::fmod(t * 7.31f, 16384.f), std::fmod(t * 3.17f, 16384.f),
-                                 std::fmod(t * 0.11f, 16384.f), 1.f});
+                                 std::fmod(t * 0.47f, 65536.f), 1.f});
   }
   mvp::VoxelWorkspace ws;
   ws.reserve(n);
@@ -395,4 +395,44 @@ TEST_CASE("VoxelWorkspace::reserve sizes the sort for every grid that packs its 
       grid, mvp::PointCloudView::interleaved(points.data(), n, 4), mean, ws);
   CHECK(stats.inside() == n);
   CHECK(ws.capacity_bytes() == reserved);
+}
+
+// The digit layouts of the sort (common.hpp): every key bit in exactly one digit, within the
+// documented widths, never more passes than equal digits of the widest allowed width, and
+// within the counters VoxelWorkspace::reserve provides.
+TEST_CASE("RadixPlan covers every key width with the documented digits") {
+  using Plan = mvp::detail::RadixPlan;
+  const std::size_t sizes[] = {0, 1, 1000, Plan::large - 1, Plan::large, 5000000};
+  for (int bits = 0; bits <= 63; ++bits)
+    for (const std::size_t n : sizes) {
+      CAPTURE(bits);
+      CAPTURE(n);
+      const Plan plan(bits, n);
+      const bool large = n >= Plan::large;
+      const int most = large ? Plan::max_width_large : Plan::max_width_small;
+      REQUIRE(plan.passes <= Plan::max_passes);
+      CHECK(plan.passes <= (bits + most - 1) / most);
+      int next = 0;
+      for (int p = 0; p < plan.passes; ++p) {
+        const auto q = std::size_t(p);
+        CHECK(plan.shift[q] == next);
+        CHECK(plan.width[q] >= 1);
+        const bool last = p + 1 == plan.passes;
+        CHECK(plan.width[q] <= (large && last ? Plan::max_width_last : most));
+        CHECK(plan.buckets(p) == std::size_t{1} << plan.width[q]);
+        next += plan.width[q];
+      }
+      CHECK(next == bits);
+      CHECK(plan.counters() <= Plan::max_counters());
+    }
+  // The benchmark's CenterPoint grid (28 bits) and the PointPillars grid (18 bits).
+  const Plan centerpoint(28, 370000), pillars(18, 370000), small(28, 5000);
+  CHECK(centerpoint.passes == 2);
+  CHECK(centerpoint.width[0] == 12);
+  CHECK(centerpoint.width[1] == 16);
+  CHECK(pillars.passes == 2);
+  CHECK(pillars.width[0] == 2);
+  CHECK(small.passes == 3);
+  CHECK(small.width[0] + small.width[1] + small.width[2] == 28);
+  CHECK(Plan::max_counters() == 3 * (std::size_t{1} << 14) + (std::size_t{1} << 16));
 }

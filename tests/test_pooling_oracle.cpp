@@ -627,3 +627,65 @@ TEST_CASE("The workspace's grouping equals the oracle after every policy") {
     check_grouping(grid, ws, cps);
   }
 }
+
+// Clouds of 2^17 points or more take the large-input radix plans (RadixPlan): one 16-bit pass,
+// narrow digits and then a 16-bit one, the histogram of each pass counted while the previous one
+// scatters (and by a read of its own after a pass that is skipped because all points share its
+// digit), packed and wide items.
+TEST_CASE("Large clouds sort by the large-input radix plans and group like the oracle") {
+  struct Case {
+    GridSpec spec;
+    int key_bits;
+    std::vector<int> widths;  // the plan's digits, first pass first
+    bool one_first_digit;     // every point in voxel column x = 5, even y: pass 0 is skipped
+  };
+  const GridSpec centerpoint{
+      {-54, -54, -5}, {54, 54, 3}, {0.075, 0.075, 0.2}, mvp::Boundary::half_open};
+  const Case cases[] = {
+      {{{-8, -8, -1}, {8, 8, 1}, {0.0625, 0.0625, 2}, mvp::Boundary::half_open}, 16, {16}, false},
+      {grid_specs[2], 21, {5, 16}, false},
+      {centerpoint, 28, {12, 16}, false},
+      {centerpoint, 28, {12, 16}, true},
+      {{{0, 0, 0}, {16384, 16384, 65536}, {1, 1, 1}, mvp::Boundary::half_open},
+       44,
+       {14, 14, 16},
+       false},
+      {{{-1048576, -1048576, -32768},
+        {1048576, 1048576, 32768},
+        {1, 1, 1},
+        mvp::Boundary::half_open},
+       58,
+       {14, 14, 14, 16},
+       false},  // 58 + 18 index bits: wide items
+  };
+  const std::size_t n = 140000;
+  for (const Case& c : cases) {
+    CAPTURE(c.key_bits);
+    CAPTURE(c.one_first_digit);
+    const auto grid = make_grid<double>(c.spec);
+    REQUIRE(grid.key_bits() == c.key_bits);
+    const mvp::detail::RadixPlan plan(grid.key_bits(), n);
+    REQUIRE(plan.passes == int(c.widths.size()));
+    for (int p = 0; p < plan.passes; ++p)
+      CHECK(plan.width[std::size_t(p)] == c.widths[std::size_t(p)]);
+    std::mt19937 rng(16 + std::uint32_t(c.key_bits));
+    Cloud cloud = random_cloud(rng, n, 4, c.spec, false);
+    if (c.one_first_digit)
+      for (std::size_t i = 0; i < n; ++i) {
+        cloud.at(i, 0) = float(-54 + 0.075 * 5.5);
+        cloud.at(i, 1) = float(-54 + 0.075 * (2 * double(i % 700) + 0.5));
+      }
+    OracleCounts counts;
+    const Groups groups = oracle_groups(grid, {&cloud}, counts);
+    REQUIRE(groups.size() > 1000);
+    mvp::VoxelWorkspace ws;
+    mvp::DynamicVoxels dynamic;
+    const mvp::VoxelStats stats =
+        mvp::DynamicPooling<double>{}.pool(grid, cloud.view(), dynamic, ws);
+    CHECK(stats.inside() == counts.inside);
+    check_grouping(grid, ws, groups);
+    mvp::MeanVoxels<double> mean;
+    (void)mvp::MeanPooling<double>{}.pool(grid, cloud.view(), mean, ws);
+    check_grouping(grid, ws, groups);
+  }
+}

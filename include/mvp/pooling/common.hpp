@@ -5,8 +5,9 @@
 //
 // Grouping: every point of the input clouds that is inside the grid (voxel_grid.hpp) gets its
 // voxel key; the (key, point index) pairs are sorted by an LSD radix sort over the grid's key
-// bits only (two 14-bit passes for the 28 key bits of the 1440 x 1440 x 40 CenterPoint grid and
-// 128 K points or more, RadixPlan; a pass whose digit is the same for every point is skipped).
+// bits only (a 12-bit and a 16-bit pass for the 28 key bits of the 1440 x 1440 x 40 CenterPoint
+// grid and 128 K points or more, RadixPlan; a pass whose digit is the same for every point is
+// skipped).
 // The sort is stable, so inside a voxel the points stay in input order, and voxels come out in
 // increasing key order, i.e. sorted by (z, y, x). There is no per-voxel container, no hash map and
 // no dense grid: the workspace holds O(points) and the outputs O(occupied voxels) values, whatever
@@ -120,40 +121,59 @@ std::size_t capacity_bytes(const V&... v) {
   return ((v.capacity() * sizeof(typename V::value_type)) + ... + std::size_t{0});
 }
 
-// Digit layout of an LSD radix sort of n items over key_bits bits: as few passes as digits of
-// at most max_width(n) bits allow. A pass costs a read and a scattered write of every item; a
-// bucket costs a counter to clear and sum. Large inputs take 14-bit digits (16 K counters, 64
-// KB per pass, in L2): the CenterPoint grid's 28 key bits in 2 passes instead of 3, measured
-// 10 % faster on 370 K points (docs/BENCHMARKS.md). Small inputs keep 11-bit digits, whose
-// counters stay in L1 and cost little to clear next to few items.
+// Digit layout of an LSD radix sort of n items over key_bits bits. A pass costs a read and a
+// scattered write of every item; a bucket costs a counter to clear and sum. Small inputs (fewer
+// than `large` items) take equal digits of at most 11 bits, whose counters stay in L1 and cost
+// little to clear next to few items. Large inputs take as few passes as digits of at most 14
+// bits, except the last of at most 16, allow, and the earlier digits as narrow as that pass
+// count allows: the CenterPoint grid's 28 key bits as 12 + 16 (4 K and 64 K counters). The
+// first pass's buckets are all in use (its digit is x's low bits, as is the cursor line each
+// bucket writes to), so a narrow digit keeps them in cache; the last digit is the top of the key
+// (z, then y), where lidar points crowd into few buckets, so a wide one costs little. Measured
+// on 370 K points against 14 + 14: the sort 10 % faster, Split 3 %, Dynamic 6 to 11 %, Hard on
+// the 18-bit PointPillars grid (2 + 16 bits) 10 % (docs/BENCHMARKS.md).
 struct RadixPlan {
-  static constexpr int max_width_small = 11, max_width_large = 14;
+  static constexpr int max_passes = 6;  // 63 key bits in 11-bit digits
+  static constexpr int max_width_small = 11, max_width_large = 14, max_width_last = 16;
   static constexpr std::size_t large = std::size_t{1} << 17;  // items
-  static constexpr int max_width(std::size_t n) {
-    return n >= large ? max_width_large : max_width_small;
-  }
 
-  int passes = 0, width = 0;
-  std::size_t buckets = 1;
-  std::uint64_t mask = 0;
+  int passes = 0;
+  std::array<int, max_passes> shift{};  // pass p sorts by key bits [shift[p], shift[p] + width)
+  std::array<int, max_passes> width{};
+  std::array<std::size_t, max_passes + 1> offset{};  // pass p's counters: [offset[p], [p + 1])
+
   constexpr RadixPlan(int key_bits, std::size_t n) {
-    if (key_bits == 0) return;
-    const int max = max_width(n);
-    passes = (key_bits + max - 1) / max;
-    width = (key_bits + passes - 1) / passes;
-    buckets = std::size_t{1} << width;
-    mask = buckets - 1;
+    if (key_bits <= 0) return;
+    const bool big = n >= large;
+    const int most = big ? max_width_large : max_width_small;
+    const int last = std::min(key_bits, big ? max_width_last : max_width_small);
+    const int rest = key_bits - last;  // bits of the passes before the last
+    const int before = rest == 0 ? 0 : (rest + most - 1) / most;
+    if (big || before == 0) {
+      passes = before + 1;
+      for (int p = 0; p < before; ++p) width[p] = rest / before + (p < rest % before ? 1 : 0);
+      width[before] = last;
+    } else {  // small: equal digits
+      passes = (key_bits + most - 1) / most;
+      for (int p = 0; p < passes; ++p) width[p] = key_bits / passes + (p < key_bits % passes);
+    }
+    for (int p = 0; p < passes; ++p) {
+      shift[p] = p == 0 ? 0 : shift[p - 1] + width[p - 1];
+      offset[p + 1] = offset[p] + (std::size_t{1} << width[p]);
+    }
   }
+  constexpr std::size_t buckets(int p) const { return offset[p + 1] - offset[p]; }
+  constexpr std::uint64_t mask(int p) const { return buckets(p) - 1; }
   // Histogram counters of the sort: one histogram per pass.
-  constexpr std::size_t counters() const { return buckets * static_cast<std::size_t>(passes); }
-  // The most counters any grid (at most 63 key bits) needs: 4 passes of 14 bits (53 to 56 key
+  constexpr std::size_t counters() const { return offset[passes]; }
+  // The most counters any grid (at most 63 key bits) needs: 14 + 14 + 14 + 16 bits (58 key
   // bits, large inputs).
   static constexpr std::size_t max_counters() {
-    std::size_t most = 0;
+    std::size_t m = 0;
     for (int bits = 0; bits <= 63; ++bits)
       for (const std::size_t n : {std::size_t{0}, large})
-        most = std::max(most, RadixPlan(bits, n).counters());
-    return most;
+        m = std::max(m, RadixPlan(bits, n).counters());
+    return m;
   }
 };
 
@@ -286,42 +306,52 @@ struct WorkspaceAccess {
   static const WorkspaceBuffers& of(const VoxelWorkspace& ws) { return ws.b_; }
 };
 
-// f.template operator()<P>() for P = passes, 0 <= passes <= 6 (RadixPlan: at most 63 key bits).
-template <int P = 0, class F>
-void with_passes(int passes, const F& f) {
-  if constexpr (P == 6)
-    f.template operator()<6>();
-  else if (passes == P)
-    f.template operator()<P>();
-  else
-    with_passes<P + 1>(passes, f);
-}
-
-// Stable LSD radix sort of the n items of a (b holds n more) whose histograms hist (plan.passes
-// x plan.buckets counts of digit(item, pass * width, mask)) were counted by the caller while
-// producing the items. Returns the array that holds the result (a or b).
+// Stable LSD radix sort of the n items of a (b holds n more) by the digits of plan, where
+// digit(item, shift, mask) is (key >> shift) & mask. hist holds plan.counters() counters, zero
+// but for the first pass's histogram, which the caller counted while producing the items; each
+// pass counts the next pass's histogram while it scatters (one read of the items fewer than
+// counting all of them up front, and the counts of a 16-bit digit out of the key pass's
+// cache). A pass whose digit is the same for every item is skipped. Returns the array that
+// holds the result (a or b).
 template <class Item, class Digit>
 MVP_CLONES Item* radix_sort(Item* a, Item* b, std::size_t n, const RadixPlan& plan,
                             std::uint32_t* hist, const Digit& digit) {
   if (n < 2) return a;
   for (int p = 0; p < plan.passes; ++p) {
-    std::uint32_t* h = hist + static_cast<std::size_t>(p) * plan.buckets;
-    const int shift = p * plan.width;
-    if (h[digit(a[0], shift, plan.mask)] == n) continue;  // one digit value: already in order
+    std::uint32_t* const h = hist + plan.offset[p];
+    const int shift = plan.shift[p];
+    const std::uint64_t mask = plan.mask(p);
+    const bool last = p + 1 == plan.passes;
+    std::uint32_t* const next = hist + plan.offset[p + 1];
+    const int next_shift = last ? 0 : plan.shift[p + 1];
+    const std::uint64_t next_mask = last ? 0 : plan.mask(p + 1);
+    if (h[digit(a[0], shift, mask)] == n) {  // one digit value: already in order
+      if (!last)
+        for (std::size_t i = 0; i < n; ++i) ++next[digit(a[i], next_shift, next_mask)];
+      continue;
+    }
     std::uint32_t sum = 0;
-    for (std::size_t d = 0; d < plan.buckets; ++d) sum += std::exchange(h[d], sum);
-    for (std::size_t i = 0; i < n; ++i) b[h[digit(a[i], shift, plan.mask)]++] = a[i];
+    for (std::size_t d = 0; d < plan.buckets(p); ++d) sum += std::exchange(h[d], sum);
+    if (last) {
+      for (std::size_t i = 0; i < n; ++i) b[h[digit(a[i], shift, mask)]++] = a[i];
+    } else {
+      for (std::size_t i = 0; i < n; ++i) {
+        const Item item = a[i];
+        b[h[digit(item, shift, mask)]++] = item;
+        ++next[digit(item, next_shift, next_mask)];
+      }
+    }
     std::swap(a, b);
   }
   return a;
 }
 
 // The key pass of sort_points: the items of the inside, accepted points in increasing global
-// index (so that the stable sort orders by (key, index)), with the radix histograms of all
-// Passes counted on the way; returns their number and fills the skip counts of stats. Keys
-// are computed a block at a time so that VoxelGrid::keys_of vectorizes, in Key = 32-bit lanes
-// where the grid allows it.
-template <int Passes, class Key, class Scalar, class Accept>
+// index (so that the stable sort orders by (key, index)), with the first radix pass's histogram
+// counted on the way (if Count: a grid of one voxel has no pass); returns their number and fills
+// the skip counts of stats. Keys are computed a block at a time so that VoxelGrid::keys_of
+// vectorizes, in Key = 32-bit lanes where the grid allows it.
+template <bool Count, class Key, class Scalar, class Accept>
 MVP_CLONES std::size_t collect_items(const VoxelGrid<Scalar>& grid,
                                      std::span<const PointCloudView> clouds, const RadixPlan& plan,
                                      int index_bits, bool packed, WorkspaceBuffers& b,
@@ -333,9 +363,7 @@ MVP_CLONES std::size_t collect_items(const VoxelGrid<Scalar>& grid,
   // Locals, not b's or stats' members: the item stores could alias those.
   std::uint64_t* items = b.items.data();
   WideItem* wide = b.wide_items.data();
-  const int width = plan.width;
-  const std::uint64_t mask = plan.mask;
-  const std::size_t buckets = plan.buckets;
+  const std::uint64_t mask = plan.mask(0);
   std::size_t count = 0, non_finite = 0, out_of_range = 0, rejected = 0;
   std::uint32_t base = 0;
   for (std::size_t c = 0; c < clouds.size(); ++c) {
@@ -369,8 +397,7 @@ MVP_CLONES std::size_t collect_items(const VoxelGrid<Scalar>& grid,
           items[count++] = (key << index_bits) | index;
         else
           wide[count++] = WideItem{key, index};
-        for (int q = 0; q < Passes; ++q)
-          ++hist[static_cast<std::size_t>(q) * buckets + ((key >> (q * width)) & mask)];
+        if constexpr (Count) ++hist[key & mask];
       }
     }
     base += static_cast<std::uint32_t>(n);
@@ -431,23 +458,18 @@ void sort_points(const VoxelGrid<Scalar>& grid, std::span<const PointCloudView> 
   std::uint32_t* hist = b.histogram.data();
   std::fill(hist, hist + hist_size, 0u);
 
-  // The pass count and the key width as template arguments: the digit counting unrolled, 32-bit
-  // keys for grids of at most 31 key bits (at most 3 passes; more bits take at least 3).
+  // 32-bit keys for grids of at most 31 key bits (VoxelGrid::keys_of).
   std::size_t count = 0;
-  with_passes(plan.passes, [&]<int Passes>() {
-    const auto collect = [&]<class Key>() {
-      count = collect_items<Passes, Key>(grid, clouds, plan, index_bits, packed, b, hist, stats,
-                                         accept);
-    };
-    if constexpr (Passes <= 2)
-      collect.template operator()<std::uint32_t>();
-    else if constexpr (Passes >= 4)
-      collect.template operator()<std::uint64_t>();
-    else if (key_bits <= 31)
-      collect.template operator()<std::uint32_t>();
-    else
-      collect.template operator()<std::uint64_t>();
-  });
+  const auto collect = [&]<bool Count, class Key>() {
+    count =
+        collect_items<Count, Key>(grid, clouds, plan, index_bits, packed, b, hist, stats, accept);
+  };
+  if (plan.passes == 0)
+    collect.template operator()<false, std::uint32_t>();
+  else if (key_bits <= 31)
+    collect.template operator()<true, std::uint32_t>();
+  else
+    collect.template operator()<true, std::uint64_t>();
 
   b.wide = !packed;
   b.index_bits = index_bits;
