@@ -56,6 +56,9 @@ struct ChannelGroup {
   // An output channel whose raw field is stored as value - 1 (CenterPointSplit's indicator, 0
   // or -1, for painted 1 or 0): the point count is added to its sum before the division.
   std::size_t count_channel = none;
+  // The address one past the last float of the group's cloud (0: unknown). FixedSums reads a
+  // row whose W floats end there or before as whole packs, past the row's own fields.
+  std::uintptr_t end = 0;
 
   // The group of a whole cloud: all its fields, in order.
   static ChannelGroup of(const PointCloudView& cloud, std::size_t offset) {
@@ -63,6 +66,11 @@ struct ChannelGroup {
     g.field_stride = cloud.field_stride();
     g.width = g.channels = cloud.num_fields();
     g.offset = offset;
+    if (cloud.size() > 0 && cloud.num_fields() > 0) {
+      const std::size_t last = (cloud.size() - 1) * cloud.point_stride() +
+                               (cloud.num_fields() - 1) * cloud.field_stride();
+      g.end = reinterpret_cast<std::uintptr_t>(cloud.data() + last + 1);
+    }
     return g;
   }
 };
@@ -75,6 +83,8 @@ template <class Scalar>
 struct Pack {
   static constexpr std::size_t lanes = 16 / sizeof(Scalar);
   using Vector [[gnu::vector_size(16)]] = Scalar;
+  using Bits [[gnu::vector_size(16)]] =
+      std::conditional_t<sizeof(Scalar) == 4, std::int32_t, std::int64_t>;
   using Floats [[gnu::vector_size(lanes * sizeof(float))]] = float;
   // lanes floats at p (any alignment), as Scalar.
   static Vector load(const float* p) {
@@ -98,6 +108,8 @@ struct Pack {
     }
   }
   static void store(Scalar* p, Vector v) { std::memcpy(p, &v, sizeof v); }
+  // v where mask is all ones, +0 where it is zero (bitwise).
+  static Vector keep(Vector v, Bits mask) { return (Vector)((Bits)v & mask); }
 };
 
 // A voxel's minimum corner, subtracted from a point's x, y, z: as scalars, and as the first
@@ -136,14 +148,31 @@ struct FixedSums {
   using P = Pack<Scalar>;
   static constexpr std::size_t packs = W / P::lanes;
   std::array<typename P::Vector, packs> s;
+  std::array<typename P::Bits, packs> mask;  // all ones in the lanes of fields below the width
 
+  explicit FixedSums(std::size_t width) {
+    for (std::size_t k = 0; k < packs; ++k)
+      for (std::size_t l = 0; l < P::lanes; ++l) mask[k][l] = k * P::lanes + l < width ? -1 : 0;
+  }
   void clear() {
     for (auto& x : s) x = typename P::Vector{};
   }
   MVP_ALWAYS_INLINE void add(const float* p, const ChannelGroup& g, const Corner<Scalar>& corner) {
+    // Only the packs that hold x, y or z (the first, or the first two for double) subtract the
+    // corner. Where the cloud goes on for W floats from p (every row but the last few), the
+    // row is read as W floats and the lanes past its width are masked to +0: the same sums as
+    // the partial packs below, with no branch on the width (4 % of Split, docs/BENCHMARKS.md).
+    if (reinterpret_cast<std::uintptr_t>(p) + W * sizeof(float) <= g.end) {
+      for (std::size_t k = 0; k < packs; ++k) {
+        const std::size_t f = k * P::lanes;
+        typename P::Vector x = P::keep(P::load(p + f), mask[k]);
+        if (f < 3) x -= corner.packs[k];
+        s[k] += x;
+      }
+      return;
+    }
     // Whole packs, then the row's last fields (a partial pack): never a float past the row.
-    // The branches depend on the group's width only, so they are always predicted. Only the
-    // packs that hold x, y or z (the first, or the first two for double) subtract the corner.
+    // The branches depend on the group's width only, so they are always predicted.
     for (std::size_t k = 0; k < packs; ++k) {
       const std::size_t f = k * P::lanes;
       typename P::Vector x;
@@ -289,9 +318,9 @@ void with_sums(const ChannelGroup& g, Scalar* buffer, const F& f) {
     return f(DynamicSums<Scalar>{buffer, g.width});
   } else {
     if (!fits_fixed_sums(g)) return f(DynamicSums<Scalar>{buffer, g.width});
-    if (g.width <= 4) return f(FixedSums<Scalar, 4>{});
-    if (g.width <= 8) return f(FixedSums<Scalar, 8>{});
-    return f(FixedSums<Scalar, 16>{});
+    if (g.width <= 4) return f(FixedSums<Scalar, 4>{g.width});
+    if (g.width <= 8) return f(FixedSums<Scalar, 8>{g.width});
+    return f(FixedSums<Scalar, 16>{g.width});
   }
 }
 
