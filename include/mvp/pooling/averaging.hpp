@@ -159,17 +159,22 @@ struct FixedSums {
   }
   MVP_ALWAYS_INLINE void add(const float* p, const ChannelGroup& g, const Corner<Scalar>& corner) {
     // Only the packs that hold x, y or z (the first, or the first two for double) subtract the
-    // corner. Where the cloud goes on for W floats from p (every row but the last few), the
-    // row is read as W floats and the lanes past its width are masked to +0: the same sums as
-    // the partial packs below, with no branch on the width (4 % of Split, docs/BENCHMARKS.md).
-    if (reinterpret_cast<std::uintptr_t>(p) + W * sizeof(float) <= g.end) {
-      for (std::size_t k = 0; k < packs; ++k) {
-        const std::size_t f = k * P::lanes;
-        typename P::Vector x = P::keep(P::load(p + f), mask[k]);
-        if (f < 3) x -= corner.packs[k];
-        s[k] += x;
+    // corner. Float: where the cloud goes on for W floats from p (every row but the last few),
+    // the row is read as whole packs and the lanes past its width are masked to +0, the same
+    // sums as the partial packs below with fewer branches (Split float 2 to 6 % faster, docs/
+    // BENCHMARKS.md). Double keeps the partial packs: there the masked reads measured 2 to 3 %
+    // slower.
+    if constexpr (std::is_same_v<Scalar, float>) {
+      if (reinterpret_cast<std::uintptr_t>(p) + W * sizeof(float) <= g.end) {
+        for (std::size_t k = 0; k < packs; ++k) {
+          const std::size_t f = k * P::lanes;
+          if (f >= g.width) break;
+          typename P::Vector x = P::keep(P::load(p + f), mask[k]);
+          if (f < 3) x -= corner.packs[k];
+          s[k] += x;
+        }
+        return;
       }
-      return;
     }
     // Whole packs, then the row's last fields (a partial pack): never a float past the row.
     // The branches depend on the group's width only, so they are always predicted.
