@@ -12,7 +12,9 @@
 // per-point work must be a few instructions. For rows with unit field stride and at most 16
 // raw fields, the sums are FixedSums<W> (W = 4, 8 or 16, the smallest that holds the fields), a
 // compile-time width whose packs (GCC/Clang vector types) stay in SIMD registers, and a row is
-// read a pack at a time, its last fields as a partial pack: never a float past the row. Other
+// read a pack at a time: in float, as whole packs with the lanes past the row's width masked
+// where the cloud goes on that far (never a float past the cloud's last one), else (and in
+// double) with its last fields as a partial pack, never a float past the row. Other
 // layouts (planar clouds, more than 16 fields) sum field by field (DynamicSums). Both give the
 // same sums, in the same order, bit for bit. The points are visited in voxel order, i.e. at
 // random places of the input, so the rows 32 points ahead are prefetched.
@@ -161,7 +163,7 @@ struct FixedSums {
     // Only the packs that hold x, y or z (the first, or the first two for double) subtract the
     // corner. Float: where the cloud goes on for W floats from p (every row but the last few),
     // the row is read as whole packs and the lanes past its width are masked to +0, the same
-    // sums as the partial packs below with fewer branches (Split float 2 to 6 % faster, docs/
+    // sums as the partial packs below with fewer branches (Split float 2 to 4 % faster, docs/
     // BENCHMARKS.md). Double keeps the partial packs: there the masked reads measured 2 to 3 %
     // slower.
     if constexpr (std::is_same_v<Scalar, float>) {

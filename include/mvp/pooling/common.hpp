@@ -127,11 +127,12 @@ std::size_t capacity_bytes(const V&... v) {
 // little to clear next to few items. Large inputs take as few passes as digits of at most 14
 // bits, except the last of at most 16, allow, and the earlier digits as narrow as that pass
 // count allows: the CenterPoint grid's 28 key bits as 12 + 16 (4 K and 64 K counters). The
-// first pass's buckets are all in use (its digit is x's low bits, as is the cursor line each
-// bucket writes to), so a narrow digit keeps them in cache; the last digit is the top of the key
-// (z, then y), where lidar points crowd into few buckets, so a wide one costs little. Measured
-// on 370 K points against 14 + 14: the sort 10 % faster, Split 3 %, Dynamic 6 to 11 %, Hard on
-// the 18-bit PointPillars grid (2 + 16 bits) 10 % (docs/BENCHMARKS.md).
+// first pass's digit (x's low bits) spreads over all its buckets, so a narrow digit keeps their
+// counters and cursor lines in cache; the last digit is the top of the key (z, then y), where
+// lidar points crowd into few buckets, so a wide one costs little. Measured on 370 K points
+// against 14 + 14 (with the histograms of radix_sort): the sort 6 to 16 % faster, Dynamic 2 to
+// 12 %, Hard on the 18-bit PointPillars grid (2 + 16 bits) 7 to 13 %, Split 0 to 4 %
+// (docs/BENCHMARKS.md).
 struct RadixPlan {
   static constexpr int max_passes = 6;  // 63 key bits in 11-bit digits
   static constexpr int max_width_small = 11, max_width_large = 14, max_width_last = 16;
