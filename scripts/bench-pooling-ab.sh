@@ -11,14 +11,15 @@ rev=${1:?usage: bash scripts/bench-pooling-ab.sh REV [benchmark flags...]}
 shift
 root=$(git -C "$(dirname "$0")" rev-parse --show-toplevel)
 out=$root/build/pooling-ab
-rm -rf "$out/base" && mkdir -p "$out/base"
+rm -rf "$out/base" "$out"/*.o "$out/pooling_ab" && mkdir -p "$out/base"
 git -C "$root" archive "$rev" include | tar -x -C "$out/base"
 flags=(-O3 -DNDEBUG -std=gnu++20 -isystem /usr/include/eigen3 -I"$root/bench")
 c++ "${flags[@]}" -Dmvp=mvp_base -DMVP_AB_TAG='"base"' -I"$out/base/include" \
   -c "$root/bench/ab/pooling_variant.cpp" -o "$out/base.o" &
 c++ "${flags[@]}" -Dmvp=mvp_work -DMVP_AB_TAG='"work"' -I"$root/include" \
   -c "$root/bench/ab/pooling_variant.cpp" -o "$out/work.o" &
-wait %1 && wait %2
+wait %1  # separate waits: under set -e, a failed compile on the left of && would not stop us
+wait %2
 c++ "$out/base.o" "$out/work.o" -o "$out/pooling_ab" -lbenchmark_main -lbenchmark -lpthread
 taskset -c "${MVP_AB_CPU:-0}" "$out/pooling_ab" --benchmark_enable_random_interleaving=true \
   --benchmark_repetitions=20 --benchmark_min_time=0.1 --benchmark_report_aggregates_only=true \
