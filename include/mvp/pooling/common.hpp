@@ -145,18 +145,16 @@ struct RadixPlan {
 
   constexpr RadixPlan(int key_bits, std::size_t n) {
     if (key_bits <= 0) return;
-    const bool big = n >= large;
-    const int most = big ? max_width_large : max_width_small;
-    const int last = std::min(key_bits, big ? max_width_last : max_width_small);
-    const int rest = key_bits - last;  // bits of the passes before the last
-    const int before = rest == 0 ? 0 : (rest + most - 1) / most;
-    if (big || before == 0) {
+    if (n < large) {  // equal digits
+      passes = (key_bits + max_width_small - 1) / max_width_small;
+      for (int p = 0; p < passes; ++p) width[p] = key_bits / passes + (p < key_bits % passes);
+    } else {  // the last digit up to 16 bits, the others as even as their pass count allows
+      const int last = std::min(key_bits, max_width_last);
+      const int rest = key_bits - last;  // bits of the passes before the last
+      const int before = (rest + max_width_large - 1) / max_width_large;
       passes = before + 1;
       for (int p = 0; p < before; ++p) width[p] = rest / before + (p < rest % before ? 1 : 0);
       width[before] = last;
-    } else {  // small: equal digits
-      passes = (key_bits + most - 1) / most;
-      for (int p = 0; p < passes; ++p) width[p] = key_bits / passes + (p < key_bits % passes);
     }
     for (int p = 0; p < passes; ++p) {
       shift[p] = p == 0 ? 0 : shift[p - 1] + width[p - 1];
