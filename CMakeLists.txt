@@ -46,8 +46,9 @@ function(mvp_target_warnings target)
                                            -Werror)
 endfunction()
 
-# Where the real test frames live (../shared/data beside the checkout, as in CI).
-set(MVP_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+# Where the real test frames live: the repository's own data/ (data/README.md); the environment
+# variable MVP_DATA_DIR overrides this at run time.
+set(MVP_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data" CACHE PATH
     "Directory with the real test frames (kitti/, nuscenes/)")
 
 if(MVP_BUILD_TESTS)

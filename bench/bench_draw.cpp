@@ -1,4 +1,4 @@
-// The pictures of the mvp tool (tools/mvp/draw.cpp) on the nuScenes frame of ../shared/data
+// The pictures of the mvp tool (tools/mvp/draw.cpp) on the nuScenes frame of data/
 // (MVP_DATA_DIR or the environment variable of that name): reading a camera JPEG, drawing one
 // camera picture with and without its image, the bird's-eye view, all seven pictures, PNG
 // encoding of one finished 1600x900 picture, and stage_pictures + commit with 1 or 2 threads.

@@ -1,6 +1,6 @@
 // End-to-end virtual point generation for one sweep (projection, frustums, painting, grids,
 // sampling, depth completion, unprojection), for every depth strategy, on
-//   * the nuScenes frame of ../shared/data (34,688 points, 6 cameras, its derived masks),
+//   * the nuScenes frame of data/ (34,688 points, 6 cameras, its derived masks),
 //   * the built-in synthetic scene (include/mvp/sim: ~28k points, 6 cameras, ~80 masks),
 // tau = 50 samples per mask, float, one thread, warm workspace. The counter allocs/sweep counts
 // every operator new during the timed sweeps (it must be 0).

@@ -2,7 +2,7 @@
 // every camera model and both precisions, through one templated body. Items are point-camera
 // projections (N points x 6 cameras per iteration).
 //
-// The sweep and the rig are the real nuScenes frame of ../shared/data when it is present
+// The sweep and the rig are the real nuScenes frame of data/ when it is present
 // (MVP_DATA_DIR or the environment variable of that name), otherwise a deterministic synthetic
 // HDL-32E-like sweep and a nuScenes-like rig; the label "real" / "synthetic" says which.
 #include <benchmark/benchmark.h>

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Installs the dependencies, builds mvp and runs the test suite. The real-frame tests read
-# ../shared/data beside the checkout (or $MVP_DATA_DIR) and fail if it is missing.
+# Installs the dependencies, builds mvp and runs the test suite. The real-frame tests read the
+# repository's data/ (or $MVP_DATA_DIR) and fail if it is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh

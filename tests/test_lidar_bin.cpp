@@ -80,7 +80,7 @@ TEST_CASE("read_lidar_bin round-trips a written file bit for bit") {
 }
 
 TEST_CASE("read_lidar_bin loads the real frames") {
-  // Counts from ../shared/data/README.md; first and last points read independently (numpy).
+  // Counts from data/README.md; first and last points read independently (numpy).
   const auto kitti =
       mvp::io::read_lidar_bin((mvp::test::kitti_frame("000000") / "lidar.bin").string(), 4, 115384);
   REQUIRE(kitti.size() == 115384);

@@ -1,5 +1,5 @@
 // Real frames: the points each camera sees (count and median depth) equal the verified table
-// of ../shared/data/README.md, and the nuScenes motion-compensated cam_from_lidar is the chain
+// of data/README.md, and the nuScenes motion-compensated cam_from_lidar is the chain
 // lidar -> ego(t_lidar) -> global -> ego(t_cam) -> camera.
 #include <doctest/doctest.h>
 
@@ -25,7 +25,7 @@ struct Verified {
   double median_depth_m;
 };
 
-// ../shared/data/README.md, "Verification": points with z > 0 inside the image (0 <= u < W,
+// data/README.md, "Verification": points with z > 0 inside the image (0 <= u < W,
 // 0 <= v < H) and their median depth.
 const std::map<std::string, Verified>& readme_table() {
   static const std::map<std::string, Verified> table = {

@@ -1,4 +1,4 @@
-// The generator on every real frame of ../shared/data with its derived masks: the masks load as
+// The generator on every real frame of data/ with its derived masks: the masks load as
 // their tables say, the output invariants hold for every strategy, parity mode makes tau points
 // per mask with points, seeds behave, and on the nuScenes frame the parity preset equals the
 // brute-force reference rules.

@@ -94,7 +94,7 @@ int cmd_generate(int argc, char** argv) {
     std::fputs(
         usage("generate",
               "Generates virtual points (and painted real points) for one frame directory of "
-              "the ../shared/data layout and writes them as .npy files with a summary.json.",
+              "the data/ layout and writes them as .npy files with a summary.json.",
               generate_options())
             .c_str(),
         stdout);

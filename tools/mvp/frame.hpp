@@ -1,5 +1,5 @@
 #pragma once
-// Loading of one frame directory of the layout in ../shared/data (calib.json, lidar.bin,
+// Loading of one frame directory of the layout in data/ (calib.json, lidar.bin,
 // boxes.txt, masks_derived/<camera>.png + .txt) and of COCO-style detection results, into the
 // library's types. Every error throws mvp::Error naming the file and the field.
 #include <cstdint>

@@ -6,7 +6,7 @@
 //
 //   StandardPixels   in image iff 0 <= u < W and 0 <= v < H; pixel (i, j) covers
 //                    [i, i+1) x [j, j+1) and is unprojected at its centre (i + 0.5, j + 0.5).
-//                    This is the convention of the verified counts in ../shared/data.
+//                    This is the convention of the verified counts in data/.
 //   ReferencePixels  the reference implementation (tianweiy/MVP projectionV2): pixel =
 //                    (floor(u), floor(v)), kept iff 0 < floor(u) < W and 0 < floor(v) < H,
 //                    i.e. 1 <= u < W, 1 <= v < H (row 0 and column 0 are dropped), and an

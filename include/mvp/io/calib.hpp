@@ -1,5 +1,5 @@
 #pragma once
-// Loader for the frame calibration file calib.json of the layout in ../shared/data (KITTI and
+// Loader for the frame calibration file calib.json of the layout in data/ (KITTI and
 // nuScenes): lidar file description, and per camera the image size, intrinsics K (3x3),
 // T_cam_from_lidar (4x4, motion-compensated for nuScenes) and, where present, the nuScenes
 // sensor and ego-pose transforms. Matrices are row-major nested lists. Every transform passes

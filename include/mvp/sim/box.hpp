@@ -1,6 +1,6 @@
 #pragma once
 // OrientedBox<Scalar>: a box with a yaw, the shape of every solid of the synthetic scene (objects
-// and walls). The conventions are those of ../shared/data boxes.txt: `centre` is the geometric
+// and walls). The conventions are those of data/ boxes.txt: `centre` is the geometric
 // centre; length, width, height are the extents along the box's local x (heading), y and z;
 // yaw is the rotation about the frame's +z, counter-clockwise from its +x, so the heading is
 // (cos yaw, sin yaw, 0). A point p is in the box iff its local coordinates

@@ -1,7 +1,7 @@
 #pragma once
 // The camera rig of the synthetic scene: level pinhole cameras around the roof, by default the
 // six nuScenes channels with their nuScenes mounting (positions rounded from the calibration of
-// ../shared/data/nuscenes, yaws rounded to 0, -55, -110, 180, 110, 55 degrees).
+// data/nuscenes, yaws rounded to 0, -55, -110, 180, 110, 55 degrees).
 //
 // Camera frame: x right, y down, z forward (the optical axis), the OpenCV convention of mvp.
 // A camera with yaw psi (counter-clockwise about ego +z from ego +x) looks along
