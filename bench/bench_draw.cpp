@@ -11,10 +11,10 @@
 #include <filesystem>
 #include <string>
 
-#include "draw.hpp"
-#include "frame.hpp"
-#include "image_io.hpp"
-#include "pipeline.hpp"
+#include "app/frame.hpp"
+#include "app/image_io.hpp"
+#include "app/pipeline.hpp"
+#include "render/draw.hpp"
 
 using namespace mvp;
 using namespace mvp::tools;

@@ -17,8 +17,8 @@
 #include <new>
 #include <vector>
 
-#include "demo_scene.hpp"
-#include "frame.hpp"
+#include "app/demo_scene.hpp"
+#include "app/frame.hpp"
 #include "mvp/completion/bilinear.hpp"
 #include "mvp/completion/foreground.hpp"
 #include "mvp/completion/knn_idw.hpp"

@@ -15,10 +15,10 @@
 #include <string>
 #include <vector>
 
-#include "draw.hpp"
-#include "image_io.hpp"
+#include "app/image_io.hpp"
 #include "mvp/core/random.hpp"
-#include "raster.hpp"
+#include "render/draw.hpp"
+#include "render/raster.hpp"
 #include "support/files.hpp"
 
 namespace fs = std::filesystem;

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "frame.hpp"
-#include "image_io.hpp"
+#include "app/frame.hpp"
+#include "app/image_io.hpp"
 #include "mvp/completion/foreground.hpp"
 #include "mvp/generator/generator.hpp"
 #include "mvp/generator/layout.hpp"

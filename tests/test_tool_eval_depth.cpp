@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "image_io.hpp"
+#include "app/image_io.hpp"
 #include "support/files.hpp"
 #include "support/run_tool.hpp"
 

@@ -8,7 +8,7 @@
 #include <random>
 #include <sstream>
 
-#include "frame.hpp"
+#include "app/frame.hpp"
 #include "mvp/completion/bilinear.hpp"
 #include "mvp/completion/foreground.hpp"
 #include "mvp/completion/knn_idw.hpp"

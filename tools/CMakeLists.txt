@@ -8,8 +8,9 @@ find_library(MVP_STB_LIBRARY stb REQUIRED)
 find_package(ZLIB REQUIRED)  # PNG writing
 find_package(Threads REQUIRED)  # pictures are drawn in parallel
 
-file(GLOB _mvp_tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mvp/*.cpp)
-list(FILTER _mvp_tool_sources EXCLUDE REGEX ".*/main\\.cpp$")
+# Rooms (docs/DESIGN.md): cli/ the command table's argv front-ends, app/ the typed entry points
+# and what they load, compute and write, render/ the pictures. main.cpp is the executable.
+file(GLOB _mvp_tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mvp/*/*.cpp)
 add_library(mvp_tool_lib STATIC ${_mvp_tool_sources})
 target_include_directories(mvp_tool_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mvp)
 target_include_directories(mvp_tool_lib SYSTEM PRIVATE ${MVP_STB_INCLUDE_DIR})

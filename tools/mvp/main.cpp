@@ -4,30 +4,41 @@
 #include <exception>
 #include <string>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/version.hpp"
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: mvp <command> [options]\n"
-    "\n"
-    "Multimodal virtual points (Yin, Zhou, Kraehenbuehl, NeurIPS 2021): lift 2D instance masks\n"
-    "into semantically labelled 3D points next to the lidar points of far and small objects.\n"
-    "\n"
-    "commands:\n"
-    "  generate     virtual and painted points for one frame directory\n"
-    "  demo         the same on a built-in synthetic scene (no data needed), with pictures\n"
-    "  eval-depth   depth-completion accuracy (the paper's hidden-points protocol)\n"
-    "\n"
-    "`mvp <command> --help` lists a command's options; `mvp --version` prints the version.\n";
+std::string usage_text() {
+  std::string s =
+      "usage: mvp <command> [options]\n"
+      "\n"
+      "Multimodal virtual points (Yin, Zhou, Kraehenbuehl, NeurIPS 2021): lift 2D instance masks\n"
+      "into semantically labelled 3D points next to the lidar points of far and small objects.\n"
+      "\n"
+      "commands:\n";
+  for (const mvp::tools::Command& c : mvp::tools::commands()) {
+    std::string line = "  " + std::string(c.name);
+    line.resize(15, ' ');
+    s += line + std::string(c.summary) + "\n";
+  }
+  s += "\n`mvp <command> --help` lists a command's options; `mvp --version` prints the version.\n";
+  return s;
+}
+
+std::string command_names() {
+  std::string s;
+  for (const mvp::tools::Command& c : mvp::tools::commands())
+    s += (s.empty() ? "" : ", ") + std::string(c.name);
+  return s;
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
-    std::fputs(kUsage, argc < 2 ? stderr : stdout);
+    std::fputs(usage_text().c_str(), argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;
   }
   const std::string command = argv[1];
@@ -36,11 +47,10 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    if (command == "generate") return mvp::tools::cmd_generate(argc, argv);
-    if (command == "demo") return mvp::tools::cmd_demo(argc, argv);
-    if (command == "eval-depth") return mvp::tools::cmd_eval_depth(argc, argv);
-    std::fprintf(stderr, "mvp: unknown command '%s' (generate, demo, eval-depth; see mvp --help)\n",
-                 command.c_str());
+    for (const mvp::tools::Command& c : mvp::tools::commands())
+      if (c.name == command) return c.run(argc, argv);
+    std::fprintf(stderr, "mvp: unknown command '%s' (%s; see mvp --help)\n", command.c_str(),
+                 command_names().c_str());
     return 2;
   } catch (const mvp::Error& e) {
     std::fprintf(stderr, "mvp %s: %s\n", command.c_str(), e.what());

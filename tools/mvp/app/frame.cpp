@@ -1,4 +1,4 @@
-#include "frame.hpp"
+#include "app/frame.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <set>
 #include <sstream>
 
-#include "image_io.hpp"
+#include "app/image_io.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/mask_builders.hpp"
 #include "mvp/io/coco_rle.hpp"

@@ -1,4 +1,4 @@
-#include "pipeline.hpp"
+#include "app/pipeline.hpp"
 
 #include <chrono>
 

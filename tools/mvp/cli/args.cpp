@@ -1,4 +1,4 @@
-#include "args.hpp"
+#include "cli/args.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -111,6 +111,15 @@ std::string usage(const std::string& command, const std::string& summary,
   }
   os << "  --help                    this text\n";
   return os.str();
+}
+
+std::vector<std::string> split_list(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
 }
 
 }  // namespace mvp::tools

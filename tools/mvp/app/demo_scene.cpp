@@ -1,9 +1,9 @@
-#include "demo_scene.hpp"
+#include "app/demo_scene.hpp"
 
 #include <cmath>
 
+#include "app/pipeline.hpp"
 #include "mvp/core/error.hpp"
-#include "pipeline.hpp"
 
 namespace mvp::tools {
 

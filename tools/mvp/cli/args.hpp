@@ -41,4 +41,7 @@ class Args {
 std::string usage(const std::string& command, const std::string& summary,
                   const std::vector<OptionSpec>& specs);
 
+// The non-empty items of a comma-separated list ("a,,b" -> {"a", "b"}).
+std::vector<std::string> split_list(const std::string& list);
+
 }  // namespace mvp::tools

@@ -1,41 +1,14 @@
-// mvp eval-depth: depth-completion accuracy by the paper's hidden-points protocol.
-#include <cstdio>
-#include <sstream>
+#include "app/evaluate.hpp"
 
-#include "args.hpp"
-#include "commands.hpp"
-#include "demo_scene.hpp"
-#include "eval_depth.hpp"
-#include "frame.hpp"
+#include <cstdio>
+
+#include "app/demo_scene.hpp"
+#include "app/outputs.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/io/atomic_file.hpp"
-#include "outputs.hpp"
 
 namespace mvp::tools {
 namespace {
-
-const std::vector<OptionSpec>& eval_options() {
-  static const std::vector<OptionSpec> specs = {
-      {"frame", "DIR", "frame directory with boxes.txt and masks_derived/"},
-      {"demo", "", "evaluate on the built-in synthetic scene instead (also against exact depth)"},
-      {"dilate", "PX", "with --demo: grow the exact masks by PX pixels (segmentation that bleeds)"},
-      {"strategies", "LIST", "comma-separated depth strategies (default: all)"},
-      {"seed", "S", "seed of the hidden-point draw (default 0)"},
-      {"hide", "FRACTION", "share of each object's points hidden (default 0.8)"},
-      {"min-points", "N", "objects need at least N lidar points in view (default 15)"},
-      {"out", "FILE", "also write the report as JSON"},
-  };
-  return specs;
-}
-
-std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
 
 OrderedJson stats_json(const DepthErrorStats& d) {
   return {{"count", d.count},           {"mae_m", d.mae},
@@ -77,8 +50,6 @@ void print_report(const std::string& title, const EvalReport& r) {
 
 }  // namespace
 
-// Objects of a frame: every 3D box, its points (the README's inclusive point-in-box test) and
-// its derived masks (matched by box id).
 std::vector<EvalObject> frame_objects(const Frame& frame, const DetectionSet& set) {
   std::vector<EvalObject> objects;
   const PointCloudView cloud = frame.cloud.view();
@@ -97,40 +68,24 @@ std::vector<EvalObject> frame_objects(const Frame& frame, const DetectionSet& se
   return objects;
 }
 
-int cmd_eval_depth(int argc, char** argv) {
-  const Args args(argc, argv, 2, eval_options());
-  if (args.help()) {
-    std::fputs(usage("eval-depth",
-                     "Measures depth completion like the paper: hide 80% of each object's lidar "
-                     "points, generate virtual points at their pixels from the rest, and report "
-                     "the bidirectional chamfer distance (metres) per strategy.",
-                     eval_options())
-                   .c_str(),
-               stdout);
-    return 0;
-  }
-  EvalSettings st;
-  if (const auto s = args.get("strategies")) st.strategies = split_list(*s);
+int run_eval_depth(const EvaluateOptions& o) {
+  const EvalSettings& st = o.settings;
   for (const std::string& name : st.strategies) {
     PipelineOptions po;
     po.depth = name;
     validate(po);
   }
-  st.seed = args.uint64_or("seed", 0);
-  st.hide_fraction = args.number_or("hide", 0.8);
   if (!(st.hide_fraction > 0 && st.hide_fraction < 1))
     detail::fail("--hide: ", st.hide_fraction, " (must be in (0, 1))");
-  st.min_points = std::size_t(args.integer_or("min-points", 15, 1, 1000000));
-  const bool demo = args.flag("demo");
-  if (demo == bool(args.get("frame"))) detail::fail("give exactly one of --frame DIR and --demo");
+  if (o.demo == bool(o.frame_dir)) detail::fail("give exactly one of --frame DIR and --demo");
 
   OrderedJson out = {{"command", "eval-depth"},
                      {"seed", st.seed},
                      {"hide_fraction", st.hide_fraction},
                      {"min_points", st.min_points}};
-  if (demo) {
+  if (o.demo) {
     DemoOptions dopt;
-    dopt.mask_dilation_px = int(args.integer_or("dilate", 0, 0, 64));
+    dopt.mask_dilation_px = o.mask_dilation_px;
     const DemoScene scene = make_demo_scene(dopt);
     const auto report = evaluate_hidden_points(scene.cloud_view(), scene.cameras, scene.detections,
                                                scene.objects, st);
@@ -152,7 +107,7 @@ int cmd_eval_depth(int argc, char** argv) {
     }
     out["exact_depth"] = exact;
   } else {
-    const Frame frame = load_frame(args.required("frame"));
+    const Frame frame = load_frame(*o.frame_dir);
     if (frame.boxes.empty())
       detail::fail((frame.dir / "boxes.txt").string(), ": eval-depth needs 3D boxes");
     const DetectionSet set = load_derived_masks(frame, ClassList());
@@ -164,7 +119,7 @@ int cmd_eval_depth(int argc, char** argv) {
     out["source"] = frame.dir.string();
     out["hidden_points"] = report_json(report);
   }
-  if (const auto path = args.get("out")) io::write_file(*path, out.dump(1) + "\n");
+  if (o.out) io::write_file(*o.out, out.dump(1) + "\n");
   return 0;
 }
 

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "eval_depth.hpp"
-#include "frame.hpp"
+#include "app/eval_depth.hpp"
+#include "app/frame.hpp"
 #include "mvp/sim/scene.hpp"
 
 namespace mvp::tools {

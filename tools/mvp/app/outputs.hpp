@@ -6,11 +6,11 @@
 #include <string>
 #include <vector>
 
-#include "frame.hpp"
+#include "app/frame.hpp"
+#include "app/pipeline.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/io/atomic_file.hpp"
-#include "pipeline.hpp"
 
 namespace mvp::tools {
 

@@ -1,4 +1,4 @@
-#include "draw.hpp"
+#include "render/draw.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +13,7 @@
 #include "mvp/camera/pixel_convention.hpp"
 #include "mvp/camera/projection.hpp"
 #include "mvp/core/error.hpp"
-#include "raster.hpp"
+#include "render/raster.hpp"
 
 namespace mvp::tools {
 namespace {

@@ -53,8 +53,8 @@
 #include <span>
 #include <vector>
 
-#include "frame.hpp"
-#include "image_io.hpp"
+#include "app/frame.hpp"
+#include "app/image_io.hpp"
 #include "mvp/camera/camera.hpp"
 #include "mvp/camera/pinhole.hpp"
 #include "mvp/core/detection.hpp"

@@ -1,4 +1,4 @@
-#include "outputs.hpp"
+#include "app/outputs.hpp"
 
 #include <system_error>
 

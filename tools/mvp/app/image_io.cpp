@@ -1,6 +1,6 @@
 // stb_image and stb_image_write are compiled into Debian's libstb: only their declarations are
 // included here (no STB_IMAGE_IMPLEMENTATION).
-#include "image_io.hpp"
+#include "app/image_io.hpp"
 
 #include <stb_image.h>
 #include <zlib.h>

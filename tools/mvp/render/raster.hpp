@@ -20,7 +20,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "image_io.hpp"
+#include "app/image_io.hpp"
 
 namespace mvp::tools {
 

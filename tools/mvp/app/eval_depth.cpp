@@ -1,13 +1,13 @@
-#include "eval_depth.hpp"
+#include "app/eval_depth.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "app/pipeline.hpp"
 #include "mvp/camera/pixel_convention.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/random.hpp"
-#include "pipeline.hpp"
 
 namespace mvp::tools {
 namespace {

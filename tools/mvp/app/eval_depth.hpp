@@ -16,11 +16,11 @@
 #include <string>
 #include <vector>
 
+#include "app/pipeline.hpp"
 #include "mvp/camera/camera.hpp"
 #include "mvp/camera/pinhole.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/point_cloud.hpp"
-#include "pipeline.hpp"
 
 namespace mvp::tools {
 
