@@ -40,11 +40,11 @@ struct Fixture {
   Frame frame;
   ClassList classes;
   DetectionSet set;
-  std::vector<Camera<Pinholef>> cams;
+  std::vector<RigCamera> cams;
   PipelineResult res;
   explicit Fixture(const std::filesystem::path& dir) : frame(load_frame(dir)) {
     set = load_derived_masks(frame, classes, 1.0f);
-    cams = pinhole_cameras<float>(frame.calib);
+    cams = rig_cameras<float>(frame.calib);
     PipelineOptions po;
     run_pipeline(po, frame.cloud.view(), cams, set.detections, nullptr, res);
   }

@@ -19,10 +19,8 @@
 
 #include "app/demo_scene.hpp"
 #include "app/frame.hpp"
-#include "mvp/completion/bilinear.hpp"
-#include "mvp/completion/foreground.hpp"
-#include "mvp/completion/knn_idw.hpp"
-#include "mvp/completion/nearest.hpp"
+#include "mvp/completion/strategies.hpp"
+#include "mvp/core/type_list.hpp"
 #include "mvp/generator/generator.hpp"
 #include "mvp/generator/parity.hpp"
 #include "mvp/sampling/stratified.hpp"
@@ -67,7 +65,7 @@ const Input& synthetic() {
     i.fields = v.num_fields();
     for (std::size_t p = 0; p < v.size(); ++p)
       for (std::size_t f = 0; f < i.fields; ++f) i.cloud.push_back(v.field(p, f));
-    i.cameras = demo.cameras;
+    i.cameras = demo.scene.cameras;
     i.detections = demo.detections;
     return i;
   }();
@@ -100,22 +98,6 @@ void BM_generate(benchmark::State& state, const Input& (*input)()) {
   const mvp::VirtualPointGenerator<Model, mvp::UniformSampler, Completion> gen(
       mvp::UniformSampler(50, false), Completion{}, {});
   run(state, input(), gen);
-}
-
-void BM_nearest(benchmark::State& s, const Input& (*in)()) {
-  BM_generate<mvp::NearestDepth>(s, in);
-}
-void BM_knn_idw(benchmark::State& s, const Input& (*in)()) {
-  BM_generate<mvp::KnnInverseDistance>(s, in);
-}
-void BM_bilinear(benchmark::State& s, const Input& (*in)()) {
-  BM_generate<mvp::BilinearDepth>(s, in);
-}
-void BM_foreground(benchmark::State& s, const Input& (*in)()) {
-  BM_generate<mvp::ForegroundNearest>(s, in);
-}
-void BM_foreground_bilinear(benchmark::State& s, const Input& (*in)()) {
-  BM_generate<mvp::ForegroundBilinear>(s, in);
 }
 
 void BM_generate_parity(benchmark::State& state, const Input& (*input)()) {
@@ -183,17 +165,28 @@ void BM_reference_dense(benchmark::State& state, const Input& (*input)()) {
 
 }  // namespace
 
-#define MVP_BENCH_ALL(input)                                                               \
-  BENCHMARK_CAPTURE(BM_nearest, input, &input)->Unit(benchmark::kMicrosecond);             \
-  BENCHMARK_CAPTURE(BM_knn_idw, input, &input)->Unit(benchmark::kMicrosecond);             \
-  BENCHMARK_CAPTURE(BM_bilinear, input, &input)->Unit(benchmark::kMicrosecond);            \
-  BENCHMARK_CAPTURE(BM_foreground, input, &input)->Unit(benchmark::kMicrosecond);          \
-  BENCHMARK_CAPTURE(BM_foreground_bilinear, input, &input)->Unit(benchmark::kMicrosecond); \
-  BENCHMARK_CAPTURE(BM_generate_stratified, input, &input)->Unit(benchmark::kMicrosecond); \
-  BENCHMARK_CAPTURE(BM_generate_parity, input, &input)->Unit(benchmark::kMicrosecond);     \
-  BENCHMARK_CAPTURE(BM_reference_dense, input, &input)->Unit(benchmark::kMillisecond)
-
-MVP_BENCH_ALL(nuscenes);
-MVP_BENCH_ALL(synthetic);
-
-BENCHMARK_MAIN();
+// Every strategy of the list (BM_<name>/<input>), then the sampler, parity and reference runs.
+int main(int argc, char** argv) {
+  using Inputs = std::pair<const char*, const Input& (*)()>;
+  for (const auto& [input_name, input] :
+       {Inputs{"nuscenes", &nuscenes}, Inputs{"synthetic", &synthetic}}) {
+    const std::string suffix = std::string("/") + input_name;
+    mvp::for_each_type<mvp::DepthStrategies>([&]<class C>() {
+      benchmark::RegisterBenchmark(("BM_" + std::string(C::name) + suffix).c_str(), BM_generate<C>,
+                                   input)
+          ->Unit(benchmark::kMicrosecond);
+    });
+    benchmark::RegisterBenchmark(("BM_generate_stratified" + suffix).c_str(),
+                                 BM_generate_stratified, input)
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(("BM_generate_parity" + suffix).c_str(), BM_generate_parity, input)
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(("BM_reference_dense" + suffix).c_str(), BM_reference_dense, input)
+        ->Unit(benchmark::kMillisecond);
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -6,10 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "mvp/completion/bilinear.hpp"
-#include "mvp/completion/foreground.hpp"
-#include "mvp/completion/knn_idw.hpp"
-#include "mvp/completion/nearest.hpp"
+#include "mvp/completion/strategies.hpp"
 #include "mvp/generator/generator.hpp"
 #include "mvp/sampling/stratified.hpp"
 #include "mvp/sampling/uniform.hpp"

@@ -334,7 +334,7 @@ struct Scene {
   static constexpr int W = 320, H = 240;
   mvp::io::FrameCalib calib;
   std::vector<float> points;  // x y z intensity
-  std::vector<mvp::Camera<mvp::Pinholef>> cameras;
+  std::vector<mvp::tools::RigCamera> cameras;
   std::vector<mvp::Detection> detections;
   mvp::ClassList classes;
   mvp::GeneratorOutput<float> out;
@@ -354,7 +354,7 @@ struct Scene {
     cam.K = K;
     cam.cam_from_lidar = mvp::Rigid3d(R, mvp::Vec3d::Zero());
     calib.cameras.push_back(cam);
-    cameras = mvp::tools::pinhole_cameras<float>(calib);
+    cameras = mvp::tools::rig_cameras<float>(calib);
 
     points = {// 0: depth 12.5 m at (u, v) = (100.5, 60.5): pixel (100, 60), colour_map(0.25).
               12.5f, 3.71875f, 3.71875f, 0,

@@ -175,7 +175,7 @@ TEST_CASE("--samples places the virtual points at the given pixels") {
   REQUIRE(r.status == 0);
   const auto v3 = mvp::io::read_npy<float>(tmp / "out" / "virtual_points.npy");
   REQUIRE(v3.shape[0] == 3);
-  const auto cams = mvp::tools::pinhole_cameras<float>(frame.calib);
+  const auto cams = mvp::tools::rig_cameras<float>(frame.calib);
   for (std::size_t i = 0; i < 3; ++i) {
     const mvp::Vec3f p(v3.data[14 * i], v3.data[14 * i + 1], v3.data[14 * i + 2]);
     const auto uv = cams[0].model.project(cams[0].cam_from_lidar * p);

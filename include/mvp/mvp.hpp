@@ -10,11 +10,14 @@
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/core/random.hpp"
 #include "mvp/core/tolerance.hpp"
+#include "mvp/core/type_list.hpp"
 #include "mvp/core/types.hpp"
 
+#include "mvp/camera/any_model.hpp"
 #include "mvp/camera/camera.hpp"
 #include "mvp/camera/camera_model.hpp"
 #include "mvp/camera/fisheye.hpp"
+#include "mvp/camera/models.hpp"
 #include "mvp/camera/opencv.hpp"
 #include "mvp/camera/pinhole.hpp"
 #include "mvp/camera/pixel_convention.hpp"
@@ -27,6 +30,7 @@
 
 #include "mvp/sampling/given.hpp"
 #include "mvp/sampling/sampler.hpp"
+#include "mvp/sampling/samplers.hpp"
 #include "mvp/sampling/stratified.hpp"
 #include "mvp/sampling/uniform.hpp"
 
@@ -35,6 +39,7 @@
 #include "mvp/completion/foreground.hpp"
 #include "mvp/completion/knn_idw.hpp"
 #include "mvp/completion/nearest.hpp"
+#include "mvp/completion/strategies.hpp"
 
 #include "mvp/generator/frustum.hpp"
 #include "mvp/generator/generator.hpp"

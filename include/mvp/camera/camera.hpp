@@ -2,7 +2,7 @@
 // Camera<Model>: one camera of a rig for one sweep: its model (intrinsics + distortion), its
 // pose cam_from_lidar (for a moving rig, the motion-compensated transform of rigid.hpp) and the
 // image size in pixels. Every camera of one rig has the same model type; a rig that mixes
-// models runs one projection per model type.
+// models uses Camera<AnyModel<Scalar>> (any_model.hpp).
 #include <string>
 
 #include "mvp/camera/camera_model.hpp"

@@ -15,6 +15,11 @@
 //                                           inversion does not converge
 //   m.template cast<S2>()                   the same model in another precision
 //
+// A model that mvp can build by name (camera/models.hpp: calib.json's "model", the tool, the
+// Python module) also has the constructor M(fx, fy, cx, cy, std::span<const Scalar>
+// distortion), coefficients in the model's documented order, which throws mvp::Error for a
+// count the model does not take.
+//
 // Pixel coordinates are continuous; which integer pixel a coordinate belongs to is decided by a
 // PixelConvention (pixel_convention.hpp), not by the model. Models are small value types: copy
 // them freely, share them between threads (all members are const).
@@ -33,6 +38,8 @@ concept CameraModel = requires(const M& m, const Vec3<typename M::Scalar>& p_cam
   { M::name } -> std::convertible_to<std::string_view>;
   { m.project(p_cam) } -> std::same_as<std::optional<Vec2<typename M::Scalar>>>;
   { m.unproject(uv, depth) } -> std::same_as<std::optional<Vec3<typename M::Scalar>>>;
+  m.template cast<float>();
+  m.template cast<double>();
 };
 
 }  // namespace mvp

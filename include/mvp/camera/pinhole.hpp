@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <span>
 
 #include "mvp/camera/camera_model.hpp"
 #include "mvp/core/error.hpp"
@@ -33,6 +34,13 @@ class Pinhole {
 
   Pinhole(Scalar fx, Scalar fy, Scalar cx, Scalar cy) : fx_(fx), fy_(fy), cx_(cx), cy_(cy) {
     detail::check_intrinsics("Pinhole", fx, fy, cx, cy);
+  }
+  // The constructor every named model has (camera_model.hpp); a pinhole takes no coefficients.
+  Pinhole(Scalar fx, Scalar fy, Scalar cx, Scalar cy, std::span<const Scalar> distortion)
+      : Pinhole(fx, fy, cx, cy) {
+    if (!distortion.empty())
+      detail::fail("Pinhole: ", distortion.size(),
+                   " distortion coefficients (a pinhole takes none; use opencv or fisheye)");
   }
   // From a 3x3 intrinsic matrix K (zero skew, last row 0 0 1).
   static Pinhole from_K(const Mat3<Scalar>& K) {

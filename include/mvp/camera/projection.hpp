@@ -15,6 +15,7 @@
 #include <span>
 #include <vector>
 
+#include "mvp/camera/any_model.hpp"
 #include "mvp/camera/camera.hpp"
 #include "mvp/camera/camera_model.hpp"
 #include "mvp/camera/pixel_convention.hpp"
@@ -45,8 +46,9 @@ class ProjectionBuffer;
 
 namespace detail {
 template <PixelConvention Convention, bool CheckFinite, CameraModel M>
-void project_camera(const PointCloudView& cloud, const Camera<M>& cam,
-                    ProjectionBuffer<typename M::Scalar>& buf);
+void project_with_model(const PointCloudView& cloud, const M& model,
+                        const Rigid3<typename M::Scalar>& cam_from_lidar, ImageSize size,
+                        ProjectionBuffer<typename M::Scalar>& buf);
 }  // namespace detail
 
 template <class Scalar>
@@ -66,8 +68,9 @@ class ProjectionBuffer {
 
  private:
   template <PixelConvention, bool, CameraModel M>
-  friend void detail::project_camera(const PointCloudView&, const Camera<M>&,
-                                     ProjectionBuffer<typename M::Scalar>&);
+  friend void detail::project_with_model(const PointCloudView&, const M&,
+                                         const Rigid3<typename M::Scalar>&, ImageSize,
+                                         ProjectionBuffer<typename M::Scalar>&);
   std::vector<ProjectedPoint<Scalar>> storage_;
   std::size_t count_ = 0;
   CameraProjectionStats stats_;
@@ -81,12 +84,14 @@ inline bool all_finite(float x, float y, float z) {
   return (x * 0.f + y * 0.f + z * 0.f) == 0.f;
 }
 
-// Camera `cam`'s in-image projections of `cloud` into `buf`. With CheckFinite, non-finite
-// points are skipped first (and left out of the camera's statistics); without it the cloud must
-// hold none (project_points counts them beforehand).
+// The in-image projections of `cloud` into `buf` for a camera of model `model`, pose
+// cam_from_lidar and image `size`. With CheckFinite, non-finite points are skipped first (and
+// left out of the camera's statistics); without it the cloud must hold none (project_points
+// counts them beforehand).
 template <PixelConvention Convention, bool CheckFinite, CameraModel M>
-void project_camera(const PointCloudView& cloud, const Camera<M>& cam,
-                    ProjectionBuffer<typename M::Scalar>& buf) {
+void project_with_model(const PointCloudView& cloud, const M& model,
+                        const Rigid3<typename M::Scalar>& cam_from_lidar_in, ImageSize size,
+                        ProjectionBuffer<typename M::Scalar>& buf) {
   using Scalar = typename M::Scalar;
   const std::size_t n = cloud.size();
   const std::size_t ps = cloud.point_stride(), fs = cloud.field_stride();
@@ -94,7 +99,7 @@ void project_camera(const PointCloudView& cloud, const Camera<M>& cam,
   buf.reserve(n);
   ProjectedPoint<Scalar>* dst = buf.storage_.data();
   // A local copy: stores into dst could otherwise alias the transform and force reloads.
-  const Rigid3<Scalar> cam_from_lidar = cam.cam_from_lidar;
+  const Rigid3<Scalar> cam_from_lidar = cam_from_lidar_in;
   std::size_t count = 0, rejected = 0, bad = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const float* p = base + i * ps;
@@ -116,7 +121,7 @@ void project_camera(const PointCloudView& cloud, const Camera<M>& cam,
     }
     const Vec3<Scalar> p_cam(cam_from_lidar.apply_row(0, p_lidar),
                              cam_from_lidar.apply_row(1, p_lidar), depth);
-    const auto uv = cam.model.project(p_cam);
+    const auto uv = model.project(p_cam);
     if (!uv) {
       ++rejected;
       continue;
@@ -124,12 +129,27 @@ void project_camera(const PointCloudView& cloud, const Camera<M>& cam,
     const Scalar u = uv->x(), v = uv->y();
     // Branch-free append: always write, advance only when kept (capacity n suffices).
     dst[count] = ProjectedPoint<Scalar>{static_cast<PointIndex>(i), u, v, p_cam.z()};
-    count += static_cast<std::size_t>(in_image<Convention>(u, v, cam.size));
+    count += static_cast<std::size_t>(in_image<Convention>(u, v, size));
   }
   buf.count_ = count;
   buf.stats_.in_image = count;
   buf.stats_.rejected_by_model = rejected;
   buf.stats_.outside_image = n - bad - rejected - count;
+}
+
+// Camera `cam`'s projections. A camera of AnyModel dispatches once, here, and then runs the held
+// model's own loop: a mixed rig projects as fast as single-model rigs.
+template <PixelConvention Convention, bool CheckFinite, CameraModel M>
+void project_camera(const PointCloudView& cloud, const Camera<M>& cam,
+                    ProjectionBuffer<typename M::Scalar>& buf) {
+  if constexpr (is_any_model_v<M>) {
+    cam.model.visit([&](const auto& model) {
+      project_with_model<Convention, CheckFinite>(cloud, model, cam.cam_from_lidar, cam.size, buf);
+    });
+  } else {
+    project_with_model<Convention, CheckFinite>(cloud, cam.model, cam.cam_from_lidar, cam.size,
+                                                buf);
+  }
 }
 
 }  // namespace detail

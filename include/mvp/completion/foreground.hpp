@@ -23,11 +23,10 @@
 #include <optional>
 #include <string_view>
 
-#include "mvp/completion/bilinear.hpp"
 #include "mvp/completion/completion.hpp"
-#include "mvp/completion/knn_idw.hpp"
-#include "mvp/completion/nearest.hpp"
+#include "mvp/completion/nearest.hpp"  // the default Inner
 #include "mvp/core/error.hpp"
+#include "mvp/core/type_list.hpp"
 
 namespace mvp {
 
@@ -92,27 +91,18 @@ struct ForegroundFilter {
 };
 
 namespace detail {
+inline constexpr std::string_view foreground_name_prefix = "foreground_";
+// "foreground" over the paper's nearest depth (the tool's default), else "foreground_<inner>".
 template <class Inner>
-struct ForegroundName {
-  static constexpr std::string_view value = "foreground_custom";
-};
-template <>
-struct ForegroundName<NearestDepth> {
-  static constexpr std::string_view value = "foreground";
-};
-template <>
-struct ForegroundName<KnnInverseDistance> {
-  static constexpr std::string_view value = "foreground_knn_idw";
-};
-template <>
-struct ForegroundName<BilinearDepth> {
-  static constexpr std::string_view value = "foreground_bilinear";
-};
+inline constexpr std::string_view foreground_name =
+    Inner::name == std::string_view("nearest")
+        ? std::string_view("foreground")
+        : JoinedName<foreground_name_prefix, Inner::name>::value;
 }  // namespace detail
 
 template <class Inner = NearestDepth>
 struct Foreground {
-  static constexpr std::string_view name = detail::ForegroundName<Inner>::value;
+  static constexpr std::string_view name = detail::foreground_name<Inner>;
   ForegroundFilter filter;
   Inner inner;
 
@@ -137,11 +127,8 @@ struct Foreground {
 };
 
 using ForegroundNearest = Foreground<NearestDepth>;
-using ForegroundBilinear = Foreground<BilinearDepth>;
 static_assert(DepthCompletion<ForegroundNearest, float>);
 static_assert(DepthCompletion<ForegroundNearest, double>);
-static_assert(DepthCompletion<ForegroundBilinear, float>);
-static_assert(DepthCompletion<ForegroundBilinear, double>);
-static_assert(DepthCompletion<Foreground<KnnInverseDistance>, double>);
+static_assert(ForegroundNearest::name == "foreground");
 
 }  // namespace mvp

@@ -14,8 +14,10 @@
 #include <string>
 #include <vector>
 
+#include "mvp/camera/models.hpp"
 #include "mvp/camera/rigid.hpp"
 #include "mvp/core/error.hpp"
+#include "mvp/core/type_list.hpp"
 #include "mvp/core/types.hpp"
 
 namespace mvp::io {
@@ -25,6 +27,11 @@ struct CameraCalib {
   std::string file;  // image file relative to the frame directory
   ImageSize size;
   Mat3d K;
+  // The camera model (camera/models.hpp: "pinhole", "opencv", "fisheye"; "pinhole" when the
+  // file has no "model") and its distortion coefficients in the model's (OpenCV's) order:
+  // opencv k1 k2 p1 p2 [k3 [k4 k5 k6]], fisheye k1 k2 k3 k4, pinhole none.
+  std::string model = "pinhole";
+  std::vector<double> distortion;
   Rigid3d cam_from_lidar;
   std::optional<std::int64_t> timestamp_us;
   std::optional<Rigid3d> ego_from_cam;
@@ -171,6 +178,17 @@ inline FrameCalib parse_calib_json(const std::string& text, const std::string& s
     if (h <= 0 || h > 32768) rd.fail(p + ".height", std::to_string(h) + " (need 1..32768)");
     c.size = {static_cast<int>(w), static_cast<int>(h)};
     c.K = rd.matrix<3, 3>(rd.member(cam, p, "K"), p + ".K");
+    if (const auto* m = rd.optional_member(cam, "model")) {
+      c.model = rd.string(*m, p + ".model");
+      if (!visit_by_name<CameraModels<double>>(c.model, []<class>() {}))
+        rd.fail(p + ".model",
+                "'" + c.model + "' is unknown (" + joined_names<CameraModels<double>>() + ")");
+    }
+    if (const auto* d = rd.optional_member(cam, "distortion")) {
+      if (!d->is_array()) rd.fail(p + ".distortion", "expected a list of numbers");
+      for (std::size_t i = 0; i < d->size(); ++i)
+        c.distortion.push_back(rd.number((*d)[i], p + ".distortion[" + std::to_string(i) + "]"));
+    }
     c.cam_from_lidar = rd.rigid(rd.member(cam, p, "T_cam_from_lidar"), p + ".T_cam_from_lidar");
     if (const auto* ts = rd.optional_member(cam, "timestamp_us"))
       c.timestamp_us = rd.integer(*ts, p + ".timestamp_us");

@@ -12,7 +12,7 @@ DemoScene make_demo_scene(const DemoOptions& options) {
   config.seed = options.seed;
   config.detection.mask_dilation_px = options.mask_dilation_px;
   DemoScene d{sim::make_scene<float>(config), {}, {}, {}, {}, {}, {}};
-  d.cameras = d.scene.cameras;
+  for (const auto& c : d.scene.cameras) d.cameras.emplace_back(c.model, c.cam_from_lidar, c.size);
   d.detections = d.scene.detections;
   const ClassList classes;
   for (std::size_t i = 0; i < d.detections.size(); ++i) {
@@ -52,7 +52,7 @@ DemoScene make_demo_scene(const DemoOptions& options) {
     cc.name = d.scene.camera_names[c];
     cc.size = d.cameras[c].size;
     cc.cam_from_lidar = d.cameras[c].cam_from_lidar.cast<double>();
-    const auto& m = d.cameras[c].model;
+    const auto& m = d.scene.cameras[c].model;
     cc.K << m.fx(), 0, m.cx(), 0, m.fy(), m.cy(), 0, 0, 1;
     d.calib.cameras.push_back(cc);
   }

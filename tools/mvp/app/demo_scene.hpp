@@ -7,6 +7,7 @@
 
 #include "app/eval_depth.hpp"
 #include "app/frame.hpp"
+#include "app/pipeline.hpp"
 #include "mvp/sim/scene.hpp"
 
 namespace mvp::tools {
@@ -18,7 +19,7 @@ struct DemoOptions {
 
 struct DemoScene {
   sim::Scene<float> scene;
-  std::vector<Camera<Pinhole<float>>> cameras;
+  std::vector<RigCamera> cameras;  // the scene's pinhole cameras
   std::vector<Detection> detections;
   std::vector<DetectionSource> sources;
   std::vector<EvalObject> objects;  // points by the object each lidar ray hit

@@ -37,7 +37,7 @@ struct Projection {
   float u = 0, v = 0, z = 0;
 };
 
-Projection project(const Camera<Pinhole<float>>& cam, const Vec3f& p) {
+Projection project(const RigCamera& cam, const Vec3f& p) {
   const Vec3f p_cam = cam.cam_from_lidar * p;
   const auto uv = cam.model.project(p_cam);
   Projection r;
@@ -68,8 +68,7 @@ DepthErrorStats depth_error_stats(std::vector<double> e) {
   return s;
 }
 
-EvalReport evaluate_hidden_points(const PointCloudView& cloud,
-                                  std::span<const Camera<Pinhole<float>>> cameras,
+EvalReport evaluate_hidden_points(const PointCloudView& cloud, std::span<const RigCamera> cameras,
                                   std::span<const Detection> detections,
                                   std::span<const EvalObject> objects, const EvalSettings& st) {
   if (!(st.hide_fraction > 0 && st.hide_fraction < 1))

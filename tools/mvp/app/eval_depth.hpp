@@ -18,7 +18,6 @@
 
 #include "app/pipeline.hpp"
 #include "mvp/camera/camera.hpp"
-#include "mvp/camera/pinhole.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/point_cloud.hpp"
 
@@ -64,8 +63,7 @@ struct EvalReport {
   std::vector<StrategyScore> scores;
 };
 
-EvalReport evaluate_hidden_points(const PointCloudView& cloud,
-                                  std::span<const Camera<Pinhole<float>>> cameras,
+EvalReport evaluate_hidden_points(const PointCloudView& cloud, std::span<const RigCamera> cameras,
                                   std::span<const Detection> detections,
                                   std::span<const EvalObject> objects,
                                   const EvalSettings& settings);

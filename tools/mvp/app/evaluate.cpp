@@ -111,7 +111,7 @@ int run_eval_depth(const EvaluateOptions& o) {
     if (frame.boxes.empty())
       detail::fail((frame.dir / "boxes.txt").string(), ": eval-depth needs 3D boxes");
     const DetectionSet set = load_derived_masks(frame, ClassList());
-    const auto cameras = pinhole_cameras<float>(frame.calib);
+    const auto cameras = rig_cameras<float>(frame.calib);
     const auto objects = frame_objects(frame, set);
     const auto report =
         evaluate_hidden_points(frame.cloud.view(), cameras, set.detections, objects, st);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "mvp/camera/any_model.hpp"
 #include "mvp/camera/camera.hpp"
 #include "mvp/camera/pinhole.hpp"
 #include "mvp/core/detection.hpp"
@@ -36,17 +37,37 @@ struct Frame {
 // Reads calib.json, the lidar file it names (checking num_points) and boxes.txt if present.
 Frame load_frame(const std::filesystem::path& dir);
 
-// Pinhole cameras (K, T_cam_from_lidar, size) in calib order.
+// The rig's cameras in calib order: each camera's model ("model", default pinhole) with K's
+// fx, fy, cx, cy and its "distortion" coefficients, T_cam_from_lidar and the image size. Throws
+// mvp::Error naming the camera for a K with skew or a coefficient count the model does not take.
+template <class Scalar>
+std::vector<Camera<AnyModel<Scalar>>> rig_cameras(const io::FrameCalib& calib) {
+  std::vector<Camera<AnyModel<Scalar>>> cams;
+  for (const io::CameraCalib& c : calib.cameras) {
+    try {
+      const Pinhole<Scalar> k = Pinhole<Scalar>::from_K(c.K.cast<Scalar>());  // checks K's shape
+      std::vector<Scalar> distortion(c.distortion.begin(), c.distortion.end());
+      cams.emplace_back(
+          AnyModel<Scalar>::from_name(c.model, k.fx(), k.fy(), k.cx(), k.cy(), distortion),
+          c.cam_from_lidar.cast<Scalar>(), c.size);
+    } catch (const Error& e) {
+      detail::fail("calib.json: cameras.", c.name, " (model ", c.model, "): ", e.what());
+    }
+  }
+  return cams;
+}
+
+// The same for a rig of pinhole cameras only (benchmarks of the monomorphic path); throws
+// mvp::Error naming a camera of another model.
 template <class Scalar>
 std::vector<Camera<Pinhole<Scalar>>> pinhole_cameras(const io::FrameCalib& calib) {
   std::vector<Camera<Pinhole<Scalar>>> cams;
-  for (const io::CameraCalib& c : calib.cameras) {
-    try {
-      cams.emplace_back(Pinhole<Scalar>::from_K(c.K.cast<Scalar>()),
-                        c.cam_from_lidar.cast<Scalar>(), c.size);
-    } catch (const Error& e) {
-      detail::fail("calib.json: cameras.", c.name, ": ", e.what());
-    }
+  for (const Camera<AnyModel<Scalar>>& c : rig_cameras<Scalar>(calib)) {
+    const auto* pinhole = c.model.template get_if<Pinhole<Scalar>>();
+    if (!pinhole)
+      detail::fail("calib.json: camera ", cams.size(), " has model ", c.model.model_name(),
+                   ", not pinhole");
+    cams.emplace_back(*pinhole, c.cam_from_lidar, c.size);
   }
   return cams;
 }

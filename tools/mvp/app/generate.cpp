@@ -51,7 +51,7 @@ int run_generate(const GenerateOptions& o) {
   const float centre = po.parity ? float(ReferencePixels::centre) : float(StandardPixels::centre);
   std::optional<GivenSamples<float>> given;
   if (o.samples) given = read_samples(*o.samples, set.detections.size(), centre);
-  const auto cameras = pinhole_cameras<float>(frame.calib);
+  const auto cameras = rig_cameras<float>(frame.calib);
   const PointCloudView cloud = frame.cloud.view();
   const double load_s = seconds_since(t_load);
 

@@ -2,35 +2,35 @@
 
 #include <chrono>
 
-#include "mvp/completion/bilinear.hpp"
-#include "mvp/completion/foreground.hpp"
-#include "mvp/completion/knn_idw.hpp"
-#include "mvp/completion/nearest.hpp"
+#include "mvp/completion/strategies.hpp"
 #include "mvp/core/error.hpp"
+#include "mvp/core/type_list.hpp"
 #include "mvp/generator/generator.hpp"
 #include "mvp/generator/parity.hpp"
-#include "mvp/sampling/stratified.hpp"
-#include "mvp/sampling/uniform.hpp"
+#include "mvp/sampling/samplers.hpp"
 
 namespace mvp::tools {
 namespace {
 
-using Model = Pinhole<float>;
+using Model = AnyModel<float>;
 
+// f(strategy) for the strategy named o.depth, built with the shared options.
 template <class F>
 void with_completion(const PipelineOptions& o, F&& f) {
-  const double d = o.max_pixel_distance;
-  if (o.depth == "nearest") return f(NearestDepth(d));
-  if (o.depth == "knn_idw") return f(KnnInverseDistance(4, 2, true, d));
-  if (o.depth == "bilinear") return f(BilinearDepth(16, d));
-  if (o.depth == "foreground") return f(ForegroundNearest({}, NearestDepth(d)));
-  if (o.depth == "foreground_bilinear") return f(ForegroundBilinear({}, BilinearDepth(16, d)));
-  detail::fail("--depth: unknown strategy '", o.depth,
-               "' (nearest, knn_idw, bilinear, foreground, foreground_bilinear)");
+  const StrategyOptions so{o.max_pixel_distance};
+  if (!visit_by_name<DepthStrategies>(o.depth, [&]<class C>() { f(make_depth_strategy<C>(so)); }))
+    detail::fail("--depth: unknown strategy '", o.depth, "' (", depth_strategy_list(), ")");
+}
+
+template <class F>
+void with_sampler(const PipelineOptions& o, F&& f) {
+  const SamplerOptions so{o.points_per_mask, o.pad};
+  if (!visit_by_name<MaskSamplers>(o.sampler, [&]<class S>() { f(make_sampler<S>(so)); }))
+    detail::fail("--sampler: unknown sampler '", o.sampler, "' (", sampler_list(), ")");
 }
 
 template <class Generator>
-void run(const Generator& gen, const PointCloudView& cloud, std::span<const Camera<Model>> cams,
+void run(const Generator& gen, const PointCloudView& cloud, std::span<const RigCamera> cams,
          std::span<const Detection> dets, std::uint64_t sweep, PipelineResult& r) {
   GeneratorWorkspace<float> ws;
   const auto t0 = std::chrono::steady_clock::now();
@@ -42,19 +42,35 @@ void run(const Generator& gen, const PointCloudView& cloud, std::span<const Came
 
 }  // namespace
 
+const std::vector<std::string>& depth_strategy_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (const std::string_view n : type_names<DepthStrategies>()) v.emplace_back(n);
+    return v;
+  }();
+  return names;
+}
+
+std::string depth_strategy_list() {
+  return joined_names<DepthStrategies>();
+}
+
+std::string sampler_list() {
+  return joined_names<MaskSamplers>();
+}
+
 void validate(const PipelineOptions& o) {
-  with_completion(o, [](auto) {});
-  if (o.sampler != "uniform" && o.sampler != "stratified")
-    detail::fail("--sampler: unknown sampler '", o.sampler, "' (uniform, stratified)");
   if (o.points_per_mask < 1 || o.points_per_mask > 1000000)
     detail::fail("--points-per-mask: ", o.points_per_mask, " (must be 1..1000000)");
-  if (o.parity && o.depth != "nearest")
+  with_completion(o, [](auto) {});
+  with_sampler(o, [](auto) {});
+  if (o.parity && o.depth != NearestDepth::name)
     detail::fail("--parity reproduces the reference, which uses nearest depth; got --depth ",
                  o.depth);
 }
 
 void run_pipeline(const PipelineOptions& o, const PointCloudView& cloud,
-                  std::span<const Camera<Model>> cams, std::span<const Detection> dets,
+                  std::span<const RigCamera> cams, std::span<const Detection> dets,
                   const GivenSamples<float>* given, PipelineResult& r) {
   validate(o);
   GeneratorConfig config;
@@ -84,15 +100,12 @@ void run_pipeline(const PipelineOptions& o, const PointCloudView& cloud,
       run(VirtualPointGenerator<Model, GivenSampler<float>, C>(GivenSampler<float>(*given),
                                                                completion, config),
           cloud, cams, dets, o.sweep, r);
-    } else if (o.sampler == "stratified") {
-      run(VirtualPointGenerator<Model, StratifiedSampler, C>(
-              StratifiedSampler(o.points_per_mask, o.pad), completion, config),
-          cloud, cams, dets, o.sweep, r);
-    } else {
-      run(VirtualPointGenerator<Model, UniformSampler, C>(UniformSampler(o.points_per_mask, o.pad),
-                                                          completion, config),
-          cloud, cams, dets, o.sweep, r);
+      return;
     }
+    with_sampler(o, [&](auto sampler) {
+      run(VirtualPointGenerator<Model, decltype(sampler), C>(sampler, completion, config), cloud,
+          cams, dets, o.sweep, r);
+    });
   });
 }
 

@@ -1,14 +1,16 @@
 #pragma once
 // The tool's bridge from run-time options (strategy and sampler names) to the compile-time
-// policies of mvp::VirtualPointGenerator: each combination is instantiated once here.
+// policies of mvp::VirtualPointGenerator. The names are those of the policy lists
+// (completion/strategies.hpp, sampling/samplers.hpp); each listed policy is instantiated once
+// here, over Camera<AnyModel<float>> so that one generator serves every camera model of a rig.
 #include <cstdint>
 #include <limits>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "mvp/camera/any_model.hpp"
 #include "mvp/camera/camera.hpp"
-#include "mvp/camera/pinhole.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/generator/output.hpp"
@@ -16,15 +18,18 @@
 
 namespace mvp::tools {
 
-inline const std::vector<std::string>& depth_strategy_names() {
-  static const std::vector<std::string> names{"nearest", "knn_idw", "bilinear", "foreground",
-                                              "foreground_bilinear"};
-  return names;
-}
+// The tool's camera: any model of camera/models.hpp, chosen per camera by calib.json.
+using RigCamera = Camera<AnyModel<float>>;
+
+// DepthStrategies' names, in list order.
+const std::vector<std::string>& depth_strategy_names();
+// "nearest, knn_idw, ..." and "uniform, stratified", for help texts.
+std::string depth_strategy_list();
+std::string sampler_list();
 
 struct PipelineOptions {
   std::string depth = "foreground";  // one of depth_strategy_names()
-  std::string sampler = "uniform";   // uniform | stratified (ignored when samples are given)
+  std::string sampler = "uniform";   // one of MaskSamplers (ignored when samples are given)
   int points_per_mask = 50;
   bool pad = false;  // pad small masks to points_per_mask (the reference does)
   std::uint64_t seed = 0;
@@ -45,8 +50,7 @@ void validate(const PipelineOptions& options);
 
 // Runs the generator; `given` (may be null) replaces the sampler.
 void run_pipeline(const PipelineOptions& options, const PointCloudView& cloud,
-                  std::span<const Camera<Pinhole<float>>> cameras,
-                  std::span<const Detection> detections, const GivenSamples<float>* given,
-                  PipelineResult& result);
+                  std::span<const RigCamera> cameras, std::span<const Detection> detections,
+                  const GivenSamples<float>* given, PipelineResult& result);
 
 }  // namespace mvp::tools

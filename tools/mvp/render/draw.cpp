@@ -394,7 +394,7 @@ Image8 draw_camera_picture(const PictureInputs& in, std::size_t camera,
   check_inputs(in);
   if (camera >= in.cameras.size())
     detail::fail("pictures: camera index ", camera, " outside [0, ", in.cameras.size(), ")");
-  const Camera<Pinhole<float>>& cam = in.cameras[camera];
+  const RigCamera& cam = in.cameras[camera];
   Image8 img = camera_background(in, camera, options);
   const Style s = style_for(cam.size);
 

@@ -55,8 +55,8 @@
 
 #include "app/frame.hpp"
 #include "app/image_io.hpp"
+#include "app/pipeline.hpp"
 #include "mvp/camera/camera.hpp"
-#include "mvp/camera/pinhole.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/generator/output.hpp"
@@ -68,7 +68,7 @@ struct PictureInputs {
   std::filesystem::path frame_dir;  // camera images are read from here (empty: plain canvas)
   const io::FrameCalib& calib;      // camera names and image files
   PointCloudView cloud;
-  std::span<const Camera<Pinhole<float>>> cameras;
+  std::span<const RigCamera> cameras;
   std::span<const Detection> detections;
   const ClassList& classes;
   const GeneratorOutput<float>& out;
