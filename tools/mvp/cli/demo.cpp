@@ -13,8 +13,9 @@ const std::vector<OptionSpec>& demo_options() {
       {"out", "DIR", "output directory (default demo_output), created if missing"},
       {"seed", "S", "seed of the scene and of the sampling (default 0)"},
       {"depth", "NAME",
-       "depth completion: foreground (default), nearest, knn_idw, bilinear, foreground_bilinear"},
-      {"sampler", "NAME", "mask sampler: uniform (default), stratified"},
+       "depth completion, one of " + depth_strategy_list() +
+           " (default foreground; docs/ACCURACY.md compares them)"},
+      {"sampler", "NAME", "mask sampler, one of " + sampler_list() + " (default uniform)"},
       {"points-per-mask", "N", "virtual points sampled per mask (default 50)"},
       {"dilate", "PX", "grow the exact masks by PX pixels to imitate bleeding segmentation"},
   };

@@ -16,9 +16,9 @@ const std::vector<OptionSpec>& generate_options() {
       {"detections", "FILE",
        "COCO-style results JSON with RLE masks instead of masks_derived/ (docs/FORMATS.md)"},
       {"depth", "NAME",
-       "depth completion: foreground (default), nearest (the paper's), knn_idw, bilinear, "
-       "foreground_bilinear (docs/ACCURACY.md compares them)"},
-      {"sampler", "NAME", "mask sampler: uniform (default), stratified"},
+       "depth completion, one of " + depth_strategy_list() +
+           " (default foreground; docs/ACCURACY.md compares them)"},
+      {"sampler", "NAME", "mask sampler, one of " + sampler_list() + " (default uniform)"},
       {"points-per-mask", "N", "virtual points sampled per mask, tau (default 50)"},
       {"pad", "", "pad masks with fewer pixels than tau with copies of the first sample"},
       {"seed", "S", "random seed (default 0); the same seed gives identical outputs"},
