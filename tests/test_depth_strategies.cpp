@@ -1,5 +1,8 @@
-// One templated suite over every depth strategy and sampler: on a synthetic tilted plane seen
-// through a lidar-like scan pattern, each strategy must reach a stated depth error.
+// One templated suite over every depth strategy and sampler of the policy lists
+// (completion/strategies.hpp, sampling/samplers.hpp), float and double, each queried through
+// ImageGrid and through a brute-force PixelIndex (support/brute_index.hpp): on a synthetic tilted
+// plane seen through a lidar-like scan pattern, each strategy must reach a stated depth error,
+// and both indexes must give the same points.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -8,8 +11,8 @@
 
 #include "mvp/completion/strategies.hpp"
 #include "mvp/generator/generator.hpp"
-#include "mvp/sampling/stratified.hpp"
-#include "mvp/sampling/uniform.hpp"
+#include "mvp/sampling/samplers.hpp"
+#include "support/brute_index.hpp"
 #include "support/synthetic.hpp"
 
 namespace {
@@ -37,34 +40,45 @@ Bounds bounds_for() {
 
 template <class Strategy>
 Strategy make_strategy() {
-  if constexpr (std::is_same_v<Strategy, mvp::KnnInverseDistance>)
-    return mvp::KnnInverseDistance(4, 2, true);
-  else
-    return Strategy{};
+  return mvp::make_depth_strategy<Strategy>({});  // the tool's defaults
 }
 
-template <class S, class Sm, class Sc>
+template <class S, class Sm, class Sc, template <class> class Idx>
 struct Case {
   using Strategy = S;
   using Sampler = Sm;
   using Scalar = Sc;
+  using Index = Idx<Sc>;
 };
+
+// The product of the lists, as the std::tuple of cases that doctest's TEST_CASE_TEMPLATE_APPLY
+// takes (Sampler void: the test picks its own).
+template <class S, class Sampler>
+using CasesOf =
+    std::tuple<Case<S, Sampler, float, mvp::ImageGrid>, Case<S, Sampler, double, mvp::ImageGrid>,
+               Case<S, Sampler, float, mvp::test::BruteForceIndex>,
+               Case<S, Sampler, double, mvp::test::BruteForceIndex>>;
+template <class S, class... Samplers>
+auto cases_of_strategy(mvp::TypeList<Samplers...>) {
+  return std::tuple_cat(CasesOf<S, Samplers>{}...);
+}
+template <class SamplerList, class... Ss>
+auto all_cases(mvp::TypeList<Ss...>) {
+  return std::tuple_cat(cases_of_strategy<Ss>(SamplerList{})...);
+}
+using StrategySamplerCases = decltype(all_cases<mvp::MaskSamplers>(mvp::DepthStrategies{}));
+using StrategyCases = decltype(all_cases<mvp::TypeList<void>>(mvp::DepthStrategies{}));
+
+template <class C>
+using GeneratorOf =
+    mvp::VirtualPointGenerator<mvp::Pinhole<typename C::Scalar>, typename C::Sampler,
+                               typename C::Strategy, mvp::AllMasks, mvp::StandardPixels,
+                               typename C::Index>;
 
 }  // namespace
 
-#define MVP_CASES(Scalar)                                            \
-  Case<mvp::NearestDepth, mvp::UniformSampler, Scalar>,              \
-      Case<mvp::NearestDepth, mvp::StratifiedSampler, Scalar>,       \
-      Case<mvp::KnnInverseDistance, mvp::UniformSampler, Scalar>,    \
-      Case<mvp::KnnInverseDistance, mvp::StratifiedSampler, Scalar>, \
-      Case<mvp::BilinearDepth, mvp::UniformSampler, Scalar>,         \
-      Case<mvp::BilinearDepth, mvp::StratifiedSampler, Scalar>,      \
-      Case<mvp::ForegroundNearest, mvp::UniformSampler, Scalar>,     \
-      Case<mvp::ForegroundNearest, mvp::StratifiedSampler, Scalar>,  \
-      Case<mvp::ForegroundBilinear, mvp::UniformSampler, Scalar>
-
-TEST_CASE_TEMPLATE("every strategy reaches its stated error on a tilted plane", C, MVP_CASES(float),
-                   MVP_CASES(double)) {
+TEST_CASE_TEMPLATE_DEFINE("every strategy reaches its stated error on a tilted plane", C,
+                          tilted_plane) {
   using Scalar = typename C::Scalar;
   using Strategy = typename C::Strategy;
   using Sampler = typename C::Sampler;
@@ -82,9 +96,9 @@ TEST_CASE_TEMPLATE("every strategy reaches its stated error on a tilted plane", 
   dets[0].score = 0.8f;
   dets[0].mask = mvp::test::rect_mask(size, 40, 30, 600, 450);
 
-  using Gen = mvp::VirtualPointGenerator<mvp::Pinhole<Scalar>, Sampler, Strategy>;
+  using Gen = GeneratorOf<C>;
   const Gen gen(Sampler(400), make_strategy<Strategy>(), mvp::GeneratorConfig{});
-  mvp::GeneratorWorkspace<Scalar> ws;
+  typename Gen::Workspace ws;
   mvp::GeneratorOutput<Scalar> out;
   const auto cloud =
       mvp::PointCloudView::interleaved(scene.cloud.data(), scene.cloud.size() / 4, 4);
@@ -112,10 +126,11 @@ TEST_CASE_TEMPLATE("every strategy reaches its stated error on a tilted plane", 
   // Nearest must not be exact here, or the plane would not test interpolation at all.
   if constexpr (std::is_same_v<Strategy, mvp::NearestDepth>) CHECK(mean > 1e-4);
 }
+TEST_CASE_TEMPLATE_APPLY(tilted_plane, StrategySamplerCases);
 
 namespace {
 
-template <class Strategy, class Scalar>
+template <class Strategy, class Scalar, class Index = mvp::ImageGrid<Scalar>>
 mvp::GeneratorOutput<Scalar> run_single_mask(const mvp::test::PlaneScene& scene,
                                              const mvp::InstanceMask& mask, Strategy strategy,
                                              int samples, std::size_t* removed = nullptr) {
@@ -125,9 +140,10 @@ mvp::GeneratorOutput<Scalar> run_single_mask(const mvp::test::PlaneScene& scene,
   dets[0].class_id = 7;
   dets[0].score = 0.9f;
   dets[0].mask = mask;
-  using Gen = mvp::VirtualPointGenerator<mvp::Pinhole<Scalar>, mvp::UniformSampler, Strategy>;
+  using Gen = mvp::VirtualPointGenerator<mvp::Pinhole<Scalar>, mvp::UniformSampler, Strategy,
+                                         mvp::AllMasks, mvp::StandardPixels, Index>;
   const Gen gen(mvp::UniformSampler(samples, false), strategy, mvp::GeneratorConfig{});
-  mvp::GeneratorWorkspace<Scalar> ws;
+  typename Gen::Workspace ws;
   mvp::GeneratorOutput<Scalar> out;
   const auto cloud =
       mvp::PointCloudView::interleaved(scene.cloud.data(), scene.cloud.size() / 4, 4);
@@ -138,38 +154,30 @@ mvp::GeneratorOutput<Scalar> run_single_mask(const mvp::test::PlaneScene& scene,
 
 }  // namespace
 
-#define MVP_STRATEGIES(Scalar)                                                            \
-  Case<mvp::NearestDepth, void, Scalar>, Case<mvp::KnnInverseDistance, void, Scalar>,     \
-      Case<mvp::BilinearDepth, void, Scalar>, Case<mvp::ForegroundNearest, void, Scalar>, \
-      Case<mvp::ForegroundBilinear, void, Scalar>
-
-TEST_CASE_TEMPLATE("every strategy is exact on a fronto-parallel plane", C, MVP_STRATEGIES(float),
-                   MVP_STRATEGIES(double)) {
+TEST_CASE_TEMPLATE_DEFINE("every strategy is exact on a fronto-parallel plane", C,
+                          fronto_parallel) {
   using Scalar = typename C::Scalar;
   mvp::test::PlaneScene scene;
   scene.planes.push_back({Eigen::Vector3d(0, 0, 1), 12.5});
   scene.scan(5, 2, 11);
-  const auto out = run_single_mask<typename C::Strategy, Scalar>(
+  const auto out = run_single_mask<typename C::Strategy, Scalar, typename C::Index>(
       scene, mvp::test::rect_mask({scene.width, scene.height}, 100, 80, 500, 400),
       make_strategy<typename C::Strategy>(), 300);
   REQUIRE(out.virtual_points.size() == 300);
   for (const auto& vp : out.virtual_points) CHECK(std::abs(double(vp.depth) - 12.5) < 2e-5);
 }
+TEST_CASE_TEMPLATE_APPLY(fronto_parallel, StrategyCases);
 
-TEST_CASE_TEMPLATE("samples beyond max_pixel_distance make no point and are counted", C,
-                   MVP_STRATEGIES(float), MVP_STRATEGIES(double)) {
+TEST_CASE_TEMPLATE_DEFINE("samples beyond max_pixel_distance make no point and are counted", C,
+                          beyond_limit) {
   using Scalar = typename C::Scalar;
   using Strategy = typename C::Strategy;
   mvp::test::PlaneScene scene;
   scene.planes.push_back({Eigen::Vector3d(0, 0, 1), 10});
   // Lidar points only in the left 100 columns of the mask [100, 500).
   scene.scan(4, 2, 5, 100, 200, 80, 400);
-  Strategy strategy = make_strategy<Strategy>();
-  if constexpr (requires { strategy.inner; })
-    strategy.inner.max_pixel_distance = 20;
-  else
-    strategy.max_pixel_distance = 20;
-  const auto out = run_single_mask<Strategy, Scalar>(
+  const Strategy strategy = mvp::make_depth_strategy<Strategy>({.max_pixel_distance = 20});
+  const auto out = run_single_mask<Strategy, Scalar, typename C::Index>(
       scene, mvp::test::rect_mask({scene.width, scene.height}, 100, 80, 500, 400), strategy, 400);
   const auto& st = out.detection_stats[0];
   CHECK(st.samples == 400);
@@ -181,6 +189,7 @@ TEST_CASE_TEMPLATE("samples beyond max_pixel_distance make no point and are coun
     CHECK(vp.pixel_distance <= Scalar(20));
   }
 }
+TEST_CASE_TEMPLATE_APPLY(beyond_limit, StrategyCases);
 
 TEST_CASE_TEMPLATE("a mask bleeding onto the background: only foreground keeps the object depth",
                    Scalar, float, double) {
@@ -209,4 +218,35 @@ TEST_CASE_TEMPLATE("a mask bleeding onto the background: only foreground keeps t
   CHECK(on_wall(fg) == 0);
   CHECK(removed > 0);
   CHECK(fg.virtual_points.size() == 500);
+}
+
+TEST_CASE_TEMPLATE("ImageGrid and the brute-force index give every strategy the same points",
+                   Scalar, float, double) {
+  // Two planes and a jittered scan: many near-ties in pixel distance, a depth discontinuity.
+  mvp::test::PlaneScene scene;
+  scene.planes.push_back({Eigen::Vector3d(0, 0, 1), 20});
+  scene.scan(3, 2, 5);
+  std::vector<float> wall = scene.cloud;
+  scene.cloud.clear();
+  scene.plane_of_point.clear();
+  scene.planes.insert(scene.planes.begin(), {Eigen::Vector3d(0.2, 0, 1).normalized(), 9});
+  scene.scan(3, 2, 9, 250, 380, 140, 340);
+  scene.cloud.insert(scene.cloud.end(), wall.begin(), wall.end());
+  const auto mask = mvp::test::rect_mask({scene.width, scene.height}, 240, 130, 390, 350);
+  mvp::for_each_type<mvp::DepthStrategies>([&]<class Strategy>() {
+    CAPTURE(Strategy::name);
+    const Strategy strategy = make_strategy<Strategy>();
+    const auto grid = run_single_mask<Strategy, Scalar>(scene, mask, strategy, 300);
+    const auto brute = run_single_mask<Strategy, Scalar, mvp::test::BruteForceIndex<Scalar>>(
+        scene, mask, strategy, 300);
+    REQUIRE(grid.virtual_points.size() == brute.virtual_points.size());
+    CHECK(grid.virtual_points.size() > 0);
+    for (std::size_t i = 0; i < grid.virtual_points.size(); ++i) {
+      const auto &a = grid.virtual_points[i], &b = brute.virtual_points[i];
+      CHECK(a.source == b.source);
+      CHECK(a.depth == b.depth);
+      CHECK(a.pixel_distance == b.pixel_distance);
+      CHECK(a.p_lidar == b.p_lidar);
+    }
+  });
 }

@@ -47,12 +47,11 @@ struct BilinearDepth : UsesEveryPoint {
     detail::check_max_pixel_distance<double>("BilinearDepth", max_pixel_distance);
   }
 
-  template <class Scalar>
-  std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f,
-                                                const ImageGrid<Scalar>& grid,
+  template <class Scalar, PixelIndex<Scalar> Index>
+  std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f, const Index& index,
                                                 const Vec2<Scalar>& uv,
                                                 CompletionScratch<Scalar>& s) const {
-    const auto nbs = detail::nearest_k(grid, uv, candidates, max_pixel_distance, s);
+    const auto nbs = detail::nearest_k(index, uv, candidates, max_pixel_distance, s);
     if (nbs.empty()) return std::nullopt;
     DepthEstimate<Scalar> out = detail::copy_of(f, nbs[0]);
     if (nbs[0].sq_dist == 0) return out;

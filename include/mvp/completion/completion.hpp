@@ -6,9 +6,11 @@
 //       called once per mask before the image grid is built; may remove points from the
 //       frustum (in place, keeping their order) and returns how many it removed. Strategies
 //       that use every point do nothing and return 0.
-//   c.estimate(view, grid, uv, scratch) -> optional<DepthEstimate>
-//       the depth (camera z, metres) at continuous pixel uv, from the frustum `view` and the
-//       grid built over view.uv; nullopt when no usable neighbour lies within the strategy's
+//   c.estimate(view, index, uv, scratch) -> optional<DepthEstimate>
+//       the depth (camera z, metres) at continuous pixel uv, from the frustum `view` and a
+//       PixelIndex (index/pixel_index.hpp) built over view.uv, for any index type (a strategy's
+//       estimate is a template over it; the generator uses ImageGrid, the tests also a brute-
+//       force index); nullopt when no usable neighbour lies within the strategy's
 //       max_pixel_distance (the generator then makes no virtual point and counts the sample).
 //
 // Strategies are small value types carrying their parameters; they are const and thread-safe;
@@ -25,6 +27,7 @@
 #include "mvp/core/error.hpp"
 #include "mvp/core/types.hpp"
 #include "mvp/index/image_grid.hpp"
+#include "mvp/index/pixel_index.hpp"
 
 namespace mvp {
 
@@ -85,13 +88,14 @@ struct CompletionScratch {
   std::vector<std::uint32_t> order;
 };
 
-template <class C, class Scalar>
-concept DepthCompletion = requires(const C& c, FrustumBuffers<Scalar>& frustum,
-                                   const FrustumView<Scalar>& view, const ImageGrid<Scalar>& grid,
-                                   const Vec2<Scalar>& uv, CompletionScratch<Scalar>& scratch) {
+// Checked with the index the strategy will be queried through (ImageGrid by default).
+template <class C, class Scalar, class Index = ImageGrid<Scalar>>
+concept DepthCompletion = PixelIndex<Index, Scalar> &&
+    requires(const C& c, FrustumBuffers<Scalar>& frustum, const FrustumView<Scalar>& view,
+             const Index& index, const Vec2<Scalar>& uv, CompletionScratch<Scalar>& scratch) {
   { C::name } -> std::convertible_to<std::string_view>;
   { c.prepare(frustum, scratch) } -> std::convertible_to<std::size_t>;
-  { c.estimate(view, grid, uv, scratch) } -> std::same_as<std::optional<DepthEstimate<Scalar>>>;
+  { c.estimate(view, index, uv, scratch) } -> std::same_as<std::optional<DepthEstimate<Scalar>>>;
 };
 
 // Base of the strategies that use every frustum point: prepare() removes nothing.
@@ -116,14 +120,14 @@ void check_max_pixel_distance(const char* who, double d) {
 }
 // The up-to-k nearest frustum points to uv within max_pixel_distance, nearest first, in
 // scratch.neighbors (grown once, then reused).
-template <class Scalar>
-std::span<const Neighbor<Scalar>> nearest_k(const ImageGrid<Scalar>& grid, const Vec2<Scalar>& uv,
-                                            int k, double max_pixel_distance,
+template <class Scalar, PixelIndex<Scalar> Index>
+std::span<const Neighbor<Scalar>> nearest_k(const Index& index, const Vec2<Scalar>& uv, int k,
+                                            double max_pixel_distance,
                                             CompletionScratch<Scalar>& s) {
   const auto kk = static_cast<std::size_t>(k);
   if (s.neighbors.size() < kk) s.neighbors.resize(kk);
-  const std::size_t n = grid.knn(uv, kk, std::span<Neighbor<Scalar>>(s.neighbors.data(), kk),
-                                 sq_limit<Scalar>(max_pixel_distance));
+  const std::size_t n = index.knn(uv, kk, std::span<Neighbor<Scalar>>(s.neighbors.data(), kk),
+                                  sq_limit<Scalar>(max_pixel_distance));
   return {s.neighbors.data(), n};
 }
 // The estimate that copies neighbour nb's depth unchanged.

@@ -117,12 +117,11 @@ struct Foreground {
     return removed + inner.prepare(f, s);
   }
 
-  template <class Scalar>
-  std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f,
-                                                const ImageGrid<Scalar>& grid,
+  template <class Scalar, PixelIndex<Scalar> Index>
+  std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f, const Index& index,
                                                 const Vec2<Scalar>& uv,
                                                 CompletionScratch<Scalar>& s) const {
-    return inner.estimate(f, grid, uv, s);
+    return inner.estimate(f, index, uv, s);
   }
 };
 

@@ -37,12 +37,11 @@ struct KnnInverseDistance : UsesEveryPoint {
     detail::check_max_pixel_distance<double>("KnnInverseDistance", max_pixel_distance);
   }
 
-  template <class Scalar>
-  std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f,
-                                                const ImageGrid<Scalar>& grid,
+  template <class Scalar, PixelIndex<Scalar> Index>
+  std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f, const Index& index,
                                                 const Vec2<Scalar>& uv,
                                                 CompletionScratch<Scalar>& s) const {
-    const auto nbs = detail::nearest_k(grid, uv, k, max_pixel_distance, s);
+    const auto nbs = detail::nearest_k(index, uv, k, max_pixel_distance, s);
     if (nbs.empty()) return std::nullopt;
     const DepthEstimate<Scalar> exact = detail::copy_of(f, nbs[0]);
     if (nbs[0].sq_dist == 0) return exact;

@@ -19,12 +19,11 @@ struct NearestDepth : UsesEveryPoint {
     detail::check_max_pixel_distance<double>("NearestDepth", max_pixel_distance);
   }
 
-  template <class Scalar>
-  std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f,
-                                                const ImageGrid<Scalar>& grid,
+  template <class Scalar, PixelIndex<Scalar> Index>
+  std::optional<DepthEstimate<Scalar>> estimate(const FrustumView<Scalar>& f, const Index& index,
                                                 const Vec2<Scalar>& uv,
                                                 CompletionScratch<Scalar>&) const {
-    const auto nb = grid.nearest(uv, detail::sq_limit<Scalar>(max_pixel_distance));
+    const auto nb = index.nearest(uv, detail::sq_limit<Scalar>(max_pixel_distance));
     if (!nb) return std::nullopt;
     return detail::copy_of(f, *nb);
   }

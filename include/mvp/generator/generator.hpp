@@ -6,10 +6,11 @@
 //      contains, as the Frustum policy assigns them (generator/frustum.hpp);
 //   3. paint the real points of every frustum with the detection's semantic feature
 //      e = one-hot(class) || score, merged across masks and cameras (PaintMerge);
-//   4. for each detection: the Completion policy may prune the frustum; an ImageGrid is built on
-//      it; the Sampler draws pixels from the mask (detection d draws from its own stream
-//      SplitMix64::stream(seed, d)); each sample gets a depth from the Completion policy and is
-//      unprojected by the camera model into the lidar frame.
+//   4. for each detection: the Completion policy may prune the frustum; a PixelIndex (ImageGrid
+//      unless the Index parameter says otherwise) is built on it; the Sampler draws pixels from
+//      the mask (detection d draws from its own stream SplitMix64::stream(seed, d)); each
+//      sample gets a depth from the Completion policy and is unprojected by the camera model
+//      into the lidar frame.
 //      (With the `sweep` argument s of generate(), the stream is stream(seed, d, s).)
 //
 // Output order: cameras in rig order, inside a camera detections in list order, inside a
@@ -39,6 +40,7 @@
 #include "mvp/generator/frustum.hpp"
 #include "mvp/generator/output.hpp"
 #include "mvp/index/image_grid.hpp"
+#include "mvp/index/pixel_index.hpp"
 #include "mvp/sampling/sampler.hpp"
 
 namespace mvp {
@@ -59,7 +61,8 @@ struct GeneratorConfig {
   bool snap_to_pixels = false;
 };
 
-template <class Scalar>
+// Index: the PixelIndex built over each frustum (ImageGrid unless the generator says otherwise).
+template <class Scalar, PixelIndex<Scalar> Index = ImageGrid<Scalar>>
 struct GeneratorWorkspace {
   std::vector<ProjectionBuffer<Scalar>> projections;  // one per camera
   std::vector<std::uint32_t> detection_order;  // detection indices grouped by camera (stable)
@@ -72,7 +75,7 @@ struct GeneratorWorkspace {
   std::vector<std::uint32_t> frustum_members;  // projection indices, ascending per detection
   std::vector<std::size_t> cursor;             // counting-sort fill positions
   FrustumBuffers<Scalar> frustum;
-  ImageGrid<Scalar> grid;
+  Index grid;
   std::vector<Vec2<Scalar>> samples;
   SamplerScratch sampler_scratch;
   CompletionScratch<Scalar> completion_scratch;
@@ -83,13 +86,15 @@ struct GeneratorWorkspace {
 };
 
 template <CameraModel Model, class Sampler, class Completion, FrustumPolicy Frustum = AllMasks,
-          PixelConvention Convention = StandardPixels>
+          PixelConvention Convention = StandardPixels,
+          PixelIndex<typename Model::Scalar> Index = ImageGrid<typename Model::Scalar>>
 requires MaskSampler<Sampler, typename Model::Scalar> &&
-    DepthCompletion<Completion, typename Model::Scalar>
+    DepthCompletion<Completion, typename Model::Scalar, Index>
 class VirtualPointGenerator {
  public:
   using Scalar = typename Model::Scalar;
   using CameraType = Camera<Model>;
+  using Workspace = GeneratorWorkspace<Scalar, Index>;
 
   explicit VirtualPointGenerator(Sampler sampler = {}, Completion completion = {},
                                  GeneratorConfig config = {})
@@ -107,8 +112,8 @@ class VirtualPointGenerator {
   // samples under one seed (pass the sweep's index), or repeat a sweep exactly. Throws
   // mvp::Error for invalid detections (validate_detections), before any output is written.
   void generate(const PointCloudView& cloud, std::span<const CameraType> cameras,
-                std::span<const Detection> detections, GeneratorWorkspace<Scalar>& ws,
-                GeneratorOutput<Scalar>& out, std::uint64_t sweep = 0) const {
+                std::span<const Detection> detections, Workspace& ws, GeneratorOutput<Scalar>& out,
+                std::uint64_t sweep = 0) const {
     const int num_classes = config_.num_classes;
     validate_detections(
         detections, cameras.size(), [&](std::size_t c) { return cameras[c].size; }, num_classes);
@@ -180,7 +185,7 @@ class VirtualPointGenerator {
   // projection joins the first mask that contains it.
   static void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
                              std::span<const Detection> detections,
-                             std::span<const std::uint32_t> order, GeneratorWorkspace<Scalar>& ws) {
+                             std::span<const std::uint32_t> order, Workspace& ws) {
     constexpr int shift = 5;  // 32-pixel cells
     const int cols = (size.width + (1 << shift) - 1) >> shift;
     const int rows = (size.height + (1 << shift) - 1) >> shift;
@@ -228,8 +233,7 @@ class VirtualPointGenerator {
   }
 
   void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
-             std::span<const std::uint32_t> order, GeneratorWorkspace<Scalar>& ws,
-             std::size_t K1) const {
+             std::span<const std::uint32_t> order, Workspace& ws, std::size_t K1) const {
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::uint32_t det = order[k];
       const Detection& d = detections[det];
@@ -256,9 +260,8 @@ class VirtualPointGenerator {
     }
   }
 
-  void finish_painting(std::size_t n, std::span<const Detection> detections,
-                       GeneratorWorkspace<Scalar>& ws, GeneratorOutput<Scalar>& out,
-                       std::size_t K1) const {
+  void finish_painting(std::size_t n, std::span<const Detection> detections, Workspace& ws,
+                       GeneratorOutput<Scalar>& out, std::size_t K1) const {
     // Scanning the slot array yields ascending indices without a sort; it is reset on the way.
     out.painted_features.reserve(ws.paint_points.size() * K1);
     for (std::size_t i = 0; i < n && out.painted_index.size() < ws.paint_points.size(); ++i) {
@@ -284,7 +287,7 @@ class VirtualPointGenerator {
   void generate_camera(std::size_t c, const CameraType& camera,
                        const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
                        std::span<const std::uint32_t> order, Scalar centre, std::uint64_t sweep,
-                       GeneratorWorkspace<Scalar>& ws, GeneratorOutput<Scalar>& out) const {
+                       Workspace& ws, GeneratorOutput<Scalar>& out) const {
     const Rigid3<Scalar> lidar_from_cam = camera.cam_from_lidar.inverse();
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::uint32_t det = order[k];

@@ -52,6 +52,7 @@
 #include "mvp/core/error.hpp"
 #include "mvp/core/types.hpp"
 #include "mvp/index/neighbor.hpp"
+#include "mvp/index/pixel_index.hpp"
 
 // The per-row and per-column visitors of the ring search are MVP_ALWAYS_INLINE (measured:
 // 10-15% on nearest queries); GCC otherwise keeps them out of line.
@@ -461,5 +462,7 @@ void ImageGrid<Scalar>::radius(const Vec2<Scalar>& q_uv, Scalar sq_radius,
 
 using ImageGridf = ImageGrid<float>;
 using ImageGridd = ImageGrid<double>;
+static_assert(PixelIndex<ImageGridf, float>);
+static_assert(PixelIndex<ImageGridd, double>);
 
 }  // namespace mvp
