@@ -4,8 +4,10 @@
 //                 (K = 10: the reference's 14 columns)
 //   painted_rows: [P, F + K + 1]  the input point's first F fields || one-hot(K) || score
 //                 (F = 4 x y z intensity, K = 10: the reference's 15 columns)
+//   virtual_meta_rows: int32 [M, 3]  camera, detection, index of the depth's source point
 // `dst` is resized (never shrunk below its capacity) and overwritten.
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "mvp/core/error.hpp"
@@ -28,6 +30,18 @@ std::size_t virtual_rows(const GeneratorOutput<Scalar>& out, std::vector<float>&
     for (std::size_t k = 0; k < K1; ++k) row[3 + k] = f[k];
   }
   return cols;
+}
+
+template <class Scalar>
+std::size_t virtual_meta_rows(const GeneratorOutput<Scalar>& out, std::vector<std::int32_t>& dst) {
+  dst.resize(3 * out.virtual_points.size());
+  for (std::size_t i = 0; i < out.virtual_points.size(); ++i) {
+    const auto& vp = out.virtual_points[i];
+    dst[3 * i] = vp.camera;
+    dst[3 * i + 1] = vp.detection;
+    dst[3 * i + 2] = vp.source;
+  }
+  return 3;
 }
 
 template <class Scalar>

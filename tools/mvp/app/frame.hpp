@@ -5,7 +5,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "mvp/camera/any_model.hpp"
@@ -37,19 +39,29 @@ struct Frame {
 // Reads calib.json, the lidar file it names (checking num_points) and boxes.txt if present.
 Frame load_frame(const std::filesystem::path& dir);
 
+// One camera of a rig: the model named `model` (camera/models.hpp) with K's fx, fy, cx, cy and
+// the model's distortion coefficients, cam_from_lidar and the image size, all converted to
+// Scalar as the tool converts calib.json's. Throws mvp::Error for a K with skew or a coefficient
+// count the model does not take.
+template <class Scalar>
+Camera<AnyModel<Scalar>> rig_camera(std::string_view model, const Mat3d& K,
+                                    std::span<const double> distortion,
+                                    const Rigid3d& cam_from_lidar, ImageSize size) {
+  const Pinhole<Scalar> k = Pinhole<Scalar>::from_K(K.cast<Scalar>());  // checks K's shape
+  const std::vector<Scalar> coeffs(distortion.begin(), distortion.end());
+  return {AnyModel<Scalar>::from_name(model, k.fx(), k.fy(), k.cx(), k.cy(), coeffs),
+          cam_from_lidar.cast<Scalar>(), size};
+}
+
 // The rig's cameras in calib order: each camera's model ("model", default pinhole) with K's
-// fx, fy, cx, cy and its "distortion" coefficients, T_cam_from_lidar and the image size. Throws
-// mvp::Error naming the camera for a K with skew or a coefficient count the model does not take.
+// fx, fy, cx, cy and its "distortion" coefficients, T_cam_from_lidar and the image size
+// (rig_camera). Throws mvp::Error naming the camera.
 template <class Scalar>
 std::vector<Camera<AnyModel<Scalar>>> rig_cameras(const io::FrameCalib& calib) {
   std::vector<Camera<AnyModel<Scalar>>> cams;
   for (const io::CameraCalib& c : calib.cameras) {
     try {
-      const Pinhole<Scalar> k = Pinhole<Scalar>::from_K(c.K.cast<Scalar>());  // checks K's shape
-      std::vector<Scalar> distortion(c.distortion.begin(), c.distortion.end());
-      cams.emplace_back(
-          AnyModel<Scalar>::from_name(c.model, k.fx(), k.fy(), k.cx(), k.cy(), distortion),
-          c.cam_from_lidar.cast<Scalar>(), c.size);
+      cams.push_back(rig_camera<Scalar>(c.model, c.K, c.distortion, c.cam_from_lidar, c.size));
     } catch (const Error& e) {
       detail::fail("calib.json: cameras.", c.name, " (model ", c.model, "): ", e.what());
     }

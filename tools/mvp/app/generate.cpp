@@ -13,24 +13,16 @@
 namespace mvp::tools {
 namespace {
 
-GivenSamples<float> read_samples(const std::filesystem::path& path, std::size_t num_detections,
-                                 float centre) {
+GivenSamples<float> read_samples(const std::filesystem::path& path, const PipelineOptions& po,
+                                 std::size_t num_detections) {
   const auto a = io::read_npy<std::int32_t>(path);
   if (a.shape.size() != 2 || a.shape[1] != 3)
     detail::fail(path.string(), ": shape ",
                  a.shape.size() == 2 ? std::to_string(a.shape[0]) + "x" + std::to_string(a.shape[1])
                                      : std::to_string(a.shape.size()) + "-d",
                  " (expected int32 [S, 3]: detection index, u, v)");
-  const std::size_t s = a.shape[0];
-  std::vector<int> det(s);
-  std::vector<float> u(s), v(s);
-  for (std::size_t i = 0; i < s; ++i) {
-    det[i] = a.data[3 * i];
-    u[i] = float(a.data[3 * i + 1]) + centre;
-    v[i] = float(a.data[3 * i + 2]) + centre;
-  }
   try {
-    return GivenSamples<float>::from_rows(det, u, v, num_detections);
+    return given_samples_from_rows(po, a.data, num_detections);
   } catch (const Error& e) {
     detail::fail(path.string(), ": ", e.what());
   }
@@ -48,9 +40,8 @@ int run_generate(const GenerateOptions& o) {
   DetectionSet set = o.detections
                          ? load_coco_detections(*o.detections, frame, o.classes, float(o.min_score))
                          : load_derived_masks(frame, o.classes, float(o.mask_score));
-  const float centre = po.parity ? float(ReferencePixels::centre) : float(StandardPixels::centre);
   std::optional<GivenSamples<float>> given;
-  if (o.samples) given = read_samples(*o.samples, set.detections.size(), centre);
+  if (o.samples) given = read_samples(*o.samples, po, set.detections.size());
   const auto cameras = rig_cameras<float>(frame.calib);
   const PointCloudView cloud = frame.cloud.view();
   const double load_s = seconds_since(t_load);
@@ -62,9 +53,8 @@ int run_generate(const GenerateOptions& o) {
   const bool created = prepare_output_dir(o.out_dir);
   try {
     io::OutputTransaction tx;
-    const std::size_t painted_fields =
-        po.parity ? std::min<std::size_t>(4, cloud.num_fields()) : cloud.num_fields();
-    stage_point_arrays(tx, o.out_dir, result.out, cloud, painted_fields);
+    const std::size_t painted = painted_fields(po, cloud.num_fields());
+    stage_point_arrays(tx, o.out_dir, result.out, cloud, painted);
     std::vector<std::string> camera_names;
     for (const auto& c : frame.calib.cameras) camera_names.push_back(c.name);
     if (o.draw) {
@@ -87,7 +77,7 @@ int run_generate(const GenerateOptions& o) {
         {"max_pixel_distance", std::isfinite(po.max_pixel_distance)
                                    ? OrderedJson(po.max_pixel_distance)
                                    : OrderedJson(nullptr)},
-        {"painted_fields", painted_fields},
+        {"painted_fields", painted},
         {"draw", o.draw}};
     OrderedJson summary =
         make_summary(params, result, camera_names, set.detections, set.sources, o.classes, &set);

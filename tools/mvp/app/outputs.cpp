@@ -17,13 +17,8 @@ void stage_point_arrays(io::OutputTransaction& tx, const std::filesystem::path& 
   const std::size_t vcols = virtual_rows(out, rows);
   io::write_npy(tx.stage(dir / "virtual_points.npy"), {m, vcols}, rows);
 
-  std::vector<std::int32_t> meta(3 * m);
-  for (std::size_t i = 0; i < m; ++i) {
-    meta[3 * i] = out.virtual_points[i].camera;
-    meta[3 * i + 1] = out.virtual_points[i].detection;
-    meta[3 * i + 2] = out.virtual_points[i].source;
-  }
-  io::write_npy(tx.stage(dir / "virtual_meta.npy"), {m, 3}, meta);
+  std::vector<std::int32_t> meta;
+  io::write_npy(tx.stage(dir / "virtual_meta.npy"), {m, virtual_meta_rows(out, meta)}, meta);
 
   const std::size_t p = out.painted_index.size();
   const std::size_t pcols = painted_rows(out, cloud, painted_fields, rows);

@@ -1,6 +1,8 @@
 #include "app/pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <optional>
 
 #include "mvp/completion/strategies.hpp"
 #include "mvp/core/error.hpp"
@@ -31,8 +33,8 @@ void with_sampler(const PipelineOptions& o, F&& f) {
 
 template <class Generator>
 void run(const Generator& gen, const PointCloudView& cloud, std::span<const RigCamera> cams,
-         std::span<const Detection> dets, std::uint64_t sweep, PipelineResult& r) {
-  GeneratorWorkspace<float> ws;
+         std::span<const Detection> dets, std::uint64_t sweep, PipelineResult& r,
+         GeneratorWorkspace<float>& ws) {
   const auto t0 = std::chrono::steady_clock::now();
   gen.generate(cloud, cams, dets, ws, r.out, sweep);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -41,6 +43,14 @@ void run(const Generator& gen, const PointCloudView& cloud, std::span<const RigC
 }
 
 }  // namespace
+
+struct PipelineWorkspace::Impl {
+  GeneratorWorkspace<float> generator;
+};
+PipelineWorkspace::PipelineWorkspace() : impl_(std::make_unique<Impl>()) {}
+PipelineWorkspace::~PipelineWorkspace() = default;
+PipelineWorkspace::PipelineWorkspace(PipelineWorkspace&&) noexcept = default;
+PipelineWorkspace& PipelineWorkspace::operator=(PipelineWorkspace&&) noexcept = default;
 
 const std::vector<std::string>& depth_strategy_names() {
   static const std::vector<std::string> names = [] {
@@ -69,10 +79,33 @@ void validate(const PipelineOptions& o) {
                  o.depth);
 }
 
+std::size_t painted_fields(const PipelineOptions& o, std::size_t cloud_fields) {
+  return o.parity ? std::min<std::size_t>(4, cloud_fields) : cloud_fields;
+}
+
+GivenSamples<float> given_samples_from_rows(const PipelineOptions& o,
+                                            std::span<const std::int32_t> rows,
+                                            std::size_t num_detections) {
+  const float centre = o.parity ? float(ReferencePixels::centre) : float(StandardPixels::centre);
+  const std::size_t s = rows.size() / 3;
+  std::vector<int> det(s);
+  std::vector<float> u(s), v(s);
+  for (std::size_t i = 0; i < s; ++i) {
+    det[i] = rows[3 * i];
+    u[i] = float(rows[3 * i + 1]) + centre;
+    v[i] = float(rows[3 * i + 2]) + centre;
+  }
+  return GivenSamples<float>::from_rows(det, u, v, num_detections);
+}
+
 void run_pipeline(const PipelineOptions& o, const PointCloudView& cloud,
                   std::span<const RigCamera> cams, std::span<const Detection> dets,
-                  const GivenSamples<float>* given, PipelineResult& r) {
+                  const GivenSamples<float>* given, PipelineResult& r,
+                  PipelineWorkspace* workspace) {
   validate(o);
+  std::optional<PipelineWorkspace> local;
+  if (!workspace) workspace = &local.emplace();
+  GeneratorWorkspace<float>& ws = workspace->impl_->generator;
   GeneratorConfig config;
   config.seed = o.seed;
   config.num_classes = o.num_classes;
@@ -84,11 +117,11 @@ void run_pipeline(const PipelineOptions& o, const PointCloudView& cloud,
     if (given) {
       run(ParityGenerator<Model, GivenSampler<float>>(GivenSampler<float>(*given),
                                                       NearestDepth(o.max_pixel_distance), config),
-          cloud, cams, dets, o.sweep, r);
+          cloud, cams, dets, o.sweep, r, ws);
     } else {
       run(ParityGenerator<Model, UniformSampler>(UniformSampler(o.points_per_mask, true),
                                                  NearestDepth(o.max_pixel_distance), config),
-          cloud, cams, dets, o.sweep, r);
+          cloud, cams, dets, o.sweep, r, ws);
     }
     return;
   }
@@ -99,12 +132,12 @@ void run_pipeline(const PipelineOptions& o, const PointCloudView& cloud,
     if (given) {
       run(VirtualPointGenerator<Model, GivenSampler<float>, C>(GivenSampler<float>(*given),
                                                                completion, config),
-          cloud, cams, dets, o.sweep, r);
+          cloud, cams, dets, o.sweep, r, ws);
       return;
     }
     with_sampler(o, [&](auto sampler) {
       run(VirtualPointGenerator<Model, decltype(sampler), C>(sampler, completion, config), cloud,
-          cams, dets, o.sweep, r);
+          cams, dets, o.sweep, r, ws);
     });
   });
 }

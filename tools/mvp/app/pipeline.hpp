@@ -5,6 +5,7 @@
 // here, over Camera<AnyModel<float>> so that one generator serves every camera model of a rig.
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -48,9 +49,39 @@ struct PipelineResult {
 // Checks names and values (throws mvp::Error naming the option) without running anything.
 void validate(const PipelineOptions& options);
 
-// Runs the generator; `given` (may be null) replaces the sampler.
+// The fields of each input point that the painted rows carry (generator/layout.hpp
+// painted_rows): all of them, or with parity the reference's x y z intensity.
+std::size_t painted_fields(const PipelineOptions& options, std::size_t cloud_fields);
+
+// Samples given as int32 rows (detection index, u, v) of integer pixels, unprojected at the
+// pixel centre of the options' convention (parity: the integer pixel itself). Throws mvp::Error
+// for a detection index outside [0, num_detections).
+GivenSamples<float> given_samples_from_rows(const PipelineOptions& options,
+                                            std::span<const std::int32_t> rows,
+                                            std::size_t num_detections);
+
+// The generator's scratch, kept warm between run_pipeline calls so that repeated sweeps do not
+// allocate (the Python module keeps one per concurrent call). Use one per thread at a time.
+class PipelineWorkspace {
+ public:
+  PipelineWorkspace();
+  ~PipelineWorkspace();
+  PipelineWorkspace(PipelineWorkspace&&) noexcept;
+  PipelineWorkspace& operator=(PipelineWorkspace&&) noexcept;
+
+ private:
+  friend void run_pipeline(const PipelineOptions&, const PointCloudView&,
+                           std::span<const RigCamera>, std::span<const Detection>,
+                           const GivenSamples<float>*, PipelineResult&, PipelineWorkspace*);
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Runs the generator; `given` (may be null) replaces the sampler. `workspace` (may be null: a
+// fresh one) is reused scratch; results do not depend on what it ran before.
 void run_pipeline(const PipelineOptions& options, const PointCloudView& cloud,
                   std::span<const RigCamera> cameras, std::span<const Detection> detections,
-                  const GivenSamples<float>* given, PipelineResult& result);
+                  const GivenSamples<float>* given, PipelineResult& result,
+                  PipelineWorkspace* workspace = nullptr);
 
 }  // namespace mvp::tools
