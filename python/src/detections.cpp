@@ -114,9 +114,9 @@ Detection make_detection(py::handle camera, py::handle class_id, py::handle scor
 }
 
 const char* const detection_doc =
-    "A 2D detection: the camera it was seen in (index into the generator's cameras), its class\n"
-    "(index into the class list), its score and its instance mask at the camera's full image\n"
-    "resolution. The mask is given as exactly one of\n"
+    "A 2D detection: camera (index into the generator's cameras), class_id (index into the\n"
+    "class list), score (the detector's confidence, finite; the one-hot feature's last value)\n"
+    "and its instance mask at the camera's full image resolution, given as exactly one of\n"
     "  mask=array          bool or uint8 [H, W], nonzero pixels are the mask (any strides);\n"
     "  mask=dict           COCO RLE as pycocotools writes it: {'size': [H, W], 'counts':\n"
     "                      bytes or str (compressed) or a list of ints (uncompressed)};\n"

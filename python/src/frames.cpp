@@ -159,9 +159,9 @@ void register_frames(py::module_& m) {
 
   m.def("load_frame", &load, py::arg("dir"), py::arg("detections") = py::none(),
         py::arg("classes") = py::none(), py::arg("min_score") = 0.0, py::arg("mask_score") = 1.0,
-        "Loads a frame directory of the layout in data/ (calib.json, lidar.bin,\n"
+        "Loads the frame directory `dir` (the layout of data/: calib.json, lidar.bin,\n"
         "masks_derived/, boxes.txt; docs/FORMATS.md) with the tool's loaders: the points,\n"
-        "cameras and detections that `mvp generate --frame DIR` uses.\n\n"
+        "cameras and detections that `mvp generate --frame dir` uses.\n\n"
         "detections: a COCO RLE results JSON (as --detections) instead of masks_derived/;\n"
         "classes: the class list (default the 10 nuScenes classes); min_score: with\n"
         "detections, drop those below it; mask_score: the score of derived masks, which have\n"

@@ -119,7 +119,7 @@ class PyGenerator {
       const auto a =
           py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>::ensure(samples);
       if (!a || a.ndim() != 2 || a.shape(1) != 3)
-        throw py::value_error("samples: expected int32 [S, 3] rows (detection index, u, v)");
+        detail::fail("samples: expected int32 [S, 3] rows (detection index, u, v)");
       sample_rows.emplace(a.data(), a.data() + a.size());
     }
     // Without it: decode masks, generate, lay out the arrays.

@@ -74,25 +74,23 @@ CloudInput cloud_input(py::handle points, std::string_view name, bool copy) {
   if (!a)
     type_error(what + ": expected a float32 array [N, F], got " +
                std::string(py::str(py::type::handle_of(points).attr("__name__"))));
+  const bool is_float = a.dtype().equal(py::dtype::of<float>());  // native float32
+  if (!is_float && !copy)
+    type_error(what + ": dtype " + std::string(py::str(a.dtype())) +
+               ", expected float32 (read in place); pass copy=True to convert once");
   if (a.ndim() != 2)
-    throw py::value_error(what + ": shape " + shape_text(a) +
-                          ", expected [N, F] (one point per row, F >= 3: x, y, z, ...)");
+    detail::fail(what, ": shape ", shape_text(a),
+                 ", expected [N, F] (one point per row, F >= 3: x, y, z, ...)");
   if (a.shape(1) < 3)
-    throw py::value_error(what + ": shape " + shape_text(a) +
-                          ": fewer than 3 fields (need x, y, z first)");
+    detail::fail(what, ": shape ", shape_text(a), ": fewer than 3 fields (need x, y, z first)");
   CloudInput in;
   std::size_t point_stride = 0, field_stride = 0;
-  const bool is_float = a.dtype().equal(py::dtype::of<float>());  // native float32
   if (!is_float || !float_strides(a, point_stride, field_stride)) {
-    if (!copy) {
-      if (!is_float)
-        type_error(what + ": dtype " + std::string(py::str(a.dtype())) +
-                   ", expected float32 (read in place); pass copy=True to convert once");
+    if (!copy)
       type_error(what + ": strides (" + std::to_string(a.strides(0)) + ", " +
                  std::to_string(a.strides(1)) +
                  ") bytes cannot be read in place (they must be positive multiples of 4); pass "
                  "copy=True to convert once");
-    }
     a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(a);
     if (!a) type_error(what + ": cannot be converted to float32");
     in.copied = true;
