@@ -47,12 +47,26 @@ if(MVP_BUILD_TESTS)
   # One CTest test per python/tests/test_*.py (pytest from Debian's python3-pytest), run by the
   # interpreter the module was built for, on the build tree's package.
   file(GLOB _mvp_pytests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
+  set(_mvp_python_env
+      "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1;MVP_DEFAULT_DATA_DIR=${MVP_DATA_DIR};MVP_TOOL=$<TARGET_FILE:mvp_cli>;MVP_POOL_REFERENCE=$<TARGET_FILE:mvp_pool_reference>;MVP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   foreach(_test ${_mvp_pytests})
     get_filename_component(_name ${_test} NAME_WE)
     add_test(NAME python_${_name}
              COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${_test}
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-    set_tests_properties(python_${_name} PROPERTIES ENVIRONMENT
-      "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1;MVP_DEFAULT_DATA_DIR=${MVP_DATA_DIR};MVP_TOOL=$<TARGET_FILE:mvp_cli>;MVP_POOL_REFERENCE=$<TARGET_FILE:mvp_pool_reference>;MVP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    set_tests_properties(python_${_name} PROPERTIES ENVIRONMENT "${_mvp_python_env}")
   endforeach()
+  # The examples (examples/python). They exit 77, which CTest reports as skipped, when their
+  # optional package (torch, matplotlib) is missing.
+  set(_mvp_frames ${MVP_DATA_DIR}/kitti/000000 ${MVP_DATA_DIR}/kitti/000001
+      ${MVP_DATA_DIR}/kitti/000002 ${MVP_DATA_DIR}/kitti/000008
+      ${MVP_DATA_DIR}/nuscenes/ca9a282c9e77460f8360f564131a8af5)
+  add_test(NAME python_example_torch_dataset
+           COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/torch_dataset.py
+                   ${_mvp_frames} --check --workers 2)
+  add_test(NAME python_example_compare_strategies
+           COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_compare_strategies.py
+                   ${CMAKE_CURRENT_BINARY_DIR}/example_compare_strategies)
+  set_tests_properties(python_example_torch_dataset python_example_compare_strategies PROPERTIES
+                       ENVIRONMENT "${_mvp_python_env}" SKIP_RETURN_CODE 77)
 endif()
