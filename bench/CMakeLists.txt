@@ -35,3 +35,8 @@ if(PCL_FOUND AND TARGET bench_pooling)
   target_link_libraries(bench_pooling PRIVATE ${PCL_LIBRARIES})
   target_compile_definitions(bench_pooling PRIVATE MVP_HAVE_PCL=1)
 endif()
+
+# The Python module's overhead (bench/python).
+if(TARGET mvp_python)
+  add_subdirectory(python)
+endif()

@@ -18,6 +18,8 @@ pybind11_add_module(mvp_python MODULE NO_EXTRAS
 set_target_properties(mvp_python PROPERTIES OUTPUT_NAME _core
                                             LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/mvp)
 target_link_libraries(mvp_python PRIVATE mvp_tool_lib)
+# The tool library's symbols stay inside the module (no clash with another copy in the process).
+target_link_options(mvp_python PRIVATE -Wl,--exclude-libs,ALL)
 mvp_target_warnings(mvp_python)
 # pybind11, numpy and Eigen, parsed once for the six sources.
 target_precompile_headers(mvp_python PRIVATE <pybind11/pybind11.h> <pybind11/numpy.h>

@@ -44,8 +44,9 @@ ImageSize size_arg(py::handle value) {
   return {seq[0].cast<int>(), seq[1].cast<int>()};
 }
 
-PyCamera make_camera(const std::string& model, py::handle K, py::handle T_cam_from_lidar,
-                     py::handle size, const std::vector<double>& distortion) {
+PyCamera make_camera(const std::string& model, const py::object& K,
+                     const py::object& T_cam_from_lidar, const py::object& size,
+                     const std::vector<double>& distortion) {
   const Mat3d k = matrix_arg<3, 3>(K, "K");
   const Rigid3d cam_from_lidar = rigid_arg(T_cam_from_lidar, "T_cam_from_lidar");
   return PyCamera{tools::rig_camera<float>(model, k, distortion, cam_from_lidar, size_arg(size)),
@@ -95,9 +96,8 @@ void register_cameras(py::module_& m) {
     const std::string name(M::name);
     cls.def_static(
         name.c_str(),
-        [name](py::handle K, py::handle T, py::handle size, const std::vector<double>& d) {
-          return make_camera(name, K, T, size, d);
-        },
+        [name](const py::object& K, const py::object& T, const py::object& size,
+               const std::vector<double>& d) { return make_camera(name, K, T, size, d); },
         py::arg("K"), py::arg("T_cam_from_lidar"), py::arg("size"),
         py::arg("distortion") = std::vector<double>{},
         ("A " + name + " camera: Camera('" + name + "', K, T_cam_from_lidar, size, distortion).")
@@ -113,7 +113,7 @@ void register_cameras(py::module_& m) {
       "(width, height) in pixels");
   cls.def(
       "project",
-      [](const PyCamera& c, py::handle points, bool copy) {
+      [](const PyCamera& c, const py::object& points, bool copy) {
         const CloudInput in = cloud_input(points, "points", copy);
         std::vector<ProjectionBuffer<float>> buffers(1);
         {
@@ -149,8 +149,8 @@ void register_cameras(py::module_& m) {
 
   m.def(
       "motion_compensated",
-      [](py::handle cam_from_ego, py::handle global_from_ego_at_cam,
-         py::handle global_from_ego_at_lidar, py::handle ego_from_lidar) {
+      [](const py::object& cam_from_ego, const py::object& global_from_ego_at_cam,
+         const py::object& global_from_ego_at_lidar, const py::object& ego_from_lidar) {
         return motion_compensated_cam_from_lidar(
                    rigid_arg(cam_from_ego, "cam_from_ego"),
                    rigid_arg(global_from_ego_at_cam, "global_from_ego_at_cam"),

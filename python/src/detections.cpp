@@ -17,82 +17,111 @@ std::string type_name(py::handle h) {
   return std::string(py::str(py::type::handle_of(h).attr("__name__")));
 }
 
-// A non-negative int that fits int32 (sizes, indices).
+// Interned keys of the dicts generate() reads: a lookup hashes nothing and allocates nothing.
+struct Keys {
+  py::str camera{"camera"}, class_id{"class_id"}, category_id{"category_id"}, score{"score"},
+      mask{"mask"}, segmentation{"segmentation"}, labels{"labels"}, value{"value"}, size{"size"},
+      counts{"counts"};
+};
+const Keys& keys() {
+  static const Keys* k = new Keys;  // created with the GIL at import; never destroyed
+  return *k;
+}
+// d[key] borrowed from d (which the caller keeps), or None.
+py::handle get(const py::dict& d, const py::str& key) {
+  PyObject* v = PyDict_GetItemWithError(d.ptr(), key.ptr());
+  if (!v && PyErr_Occurred()) throw py::error_already_set();
+  return py::handle(v ? v : Py_None);
+}
+
 bool is_integer(py::handle value) {
   return PyIndex_Check(value.ptr()) && !PyBool_Check(value.ptr());  // ints, numpy integers
 }
 
-int index_arg(py::handle value, const std::string& what) {
-  if (!is_integer(value)) throw py::type_error(what + ": expected an int, got " + type_name(value));
+// A non-negative int that fits int32 (sizes, indices).
+int index_arg(py::handle value, const Where& where) {
+  if (!is_integer(value))
+    throw py::type_error(where.str() + ": expected an int, got " + type_name(value));
   const auto index = py::reinterpret_steal<py::object>(PyNumber_Index(value.ptr()));
   if (!index) throw py::error_already_set();
   int overflow = 0;
   long long v = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
   if (overflow) v = overflow > 0 ? std::numeric_limits<long long>::max() : -1;
   if (v < 0 || v > std::numeric_limits<std::int32_t>::max())
-    detail::fail(what, " = ", v, " (must be 0..", std::numeric_limits<std::int32_t>::max(), ")");
+    detail::fail(where.str(), " = ", v, " (must be 0..", std::numeric_limits<std::int32_t>::max(),
+                 ")");
   return static_cast<int>(v);
 }
 
-float score_arg(py::handle value, const std::string& what) {
-  if (!py::isinstance<py::float_>(value) && !py::isinstance<py::int_>(value) &&
-      !py::hasattr(value, "__float__"))
-    throw py::type_error(what + ": expected a number, got " + type_name(value));
-  const double s = value.cast<double>();
-  if (!std::isfinite(s)) detail::fail(what, " = ", s, " (must be finite)");
+float score_arg(py::handle value, const Where& where) {
+  const double s = PyFloat_AsDouble(value.ptr());  // floats, ints, numpy scalars
+  if (s == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    throw py::type_error(where.str() + ": expected a number, got " + type_name(value));
+  }
+  if (!std::isfinite(s)) detail::fail(where.str(), " = ", s, " (must be finite)");
   return static_cast<float>(s);
 }
 
-MaskSource rle_source(const py::dict& rle, const std::string& what) {
+MaskSource rle_source(const py::dict& rle, const Where& where) {
+  const Keys& k = keys();
   MaskSource s;
-  if (!rle.contains("size") || !rle.contains("counts"))
-    detail::fail(what, ": a COCO RLE dict needs 'size' ([height, width]) and 'counts'");
-  const py::object size = rle["size"];
-  if (!py::isinstance<py::sequence>(size) || py::len(size) != 2)
-    detail::fail(what, "['size']: expected [height, width], got ", std::string(py::repr(size)));
+  const py::handle size = get(rle, k.size), counts = get(rle, k.counts);
+  if (size.is_none() || counts.is_none())
+    detail::fail(where.str(), ": a COCO RLE dict needs 'size' ([height, width]) and 'counts'");
+  const Where at_size{&where, "['size']"};
+  if (!PySequence_Check(size.ptr()) || py::len(size) != 2)
+    detail::fail(at_size.str(), ": expected [height, width], got ", std::string(py::repr(size)));
   const auto hw = py::reinterpret_borrow<py::sequence>(size);
-  s.size = {index_arg(hw[1], what + "['size'][1]"), index_arg(hw[0], what + "['size'][0]")};
-  const py::object counts = rle["counts"];
-  if (py::isinstance<py::bytes>(counts) || py::isinstance<py::str>(counts)) {
+  s.size = {index_arg(hw[1], {&at_size, "", 1}), index_arg(hw[0], {&at_size, "", 0})};
+  if (PyBytes_Check(counts.ptr())) {
     s.kind = MaskSource::Kind::rle_string;
-    s.counts_string = py::isinstance<py::bytes>(counts) ? std::string(counts.cast<py::bytes>())
-                                                        : counts.cast<std::string>();
+    s.counts_string.assign(PyBytes_AS_STRING(counts.ptr()),
+                           static_cast<std::size_t>(PyBytes_GET_SIZE(counts.ptr())));
+  } else if (PyUnicode_Check(counts.ptr())) {
+    s.kind = MaskSource::Kind::rle_string;
+    Py_ssize_t n = 0;
+    const char* text = PyUnicode_AsUTF8AndSize(counts.ptr(), &n);
+    if (!text) throw py::error_already_set();
+    s.counts_string.assign(text, static_cast<std::size_t>(n));
   } else if (py::isinstance<py::sequence>(counts) || py::isinstance<py::array>(counts)) {
     s.kind = MaskSource::Kind::rle_counts;
     const auto a = py::array::ensure(counts);
     if (!a || a.ndim() != 1 || (a.size() > 0 && a.dtype().kind() != 'i' && a.dtype().kind() != 'u'))
-      detail::fail(what, "['counts']: expected a string, bytes or a list of integers");
+      detail::fail(where.str(), "['counts']: expected a string, bytes or a list of integers");
     const auto ints =
         py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(a);
     s.counts.assign(ints.data(), ints.data() + ints.size());
   } else {
-    detail::fail(what, "['counts']: expected a string, bytes or a list of integers, got ",
+    detail::fail(where.str(), "['counts']: expected a string, bytes or a list of integers, got ",
                  type_name(counts));
   }
   return s;
 }
 
-MaskSource binary_source(py::handle mask, const std::string& what, std::vector<py::object>& keep) {
+MaskSource binary_source(py::handle mask, const Where& where, std::vector<py::object>& keep) {
   py::array a = py::array::ensure(mask);
   if (!a)
-    throw py::type_error(what + ": expected a bool or uint8 array [H, W] or a COCO RLE dict, got " +
+    throw py::type_error(where.str() +
+                         ": expected a bool or uint8 array [H, W] or a COCO RLE dict, got " +
                          type_name(mask));
   if (a.ndim() != 2)
-    detail::fail(what, ": ", a.ndim(), "-d array, expected [H, W] (the camera's full image)");
+    detail::fail(where.str(), ": ", a.ndim(),
+                 "-d array, expected [H, W] (the camera's full image)");
   const bool byte =
       a.dtype().equal(py::dtype::of<bool>()) || a.dtype().equal(py::dtype::of<std::uint8_t>());
   if (!byte)
-    throw py::type_error(what + ": dtype " + std::string(py::str(a.dtype())) +
+    throw py::type_error(where.str() + ": dtype " + std::string(py::str(a.dtype())) +
                          ", expected bool or uint8 (nonzero = in the mask)");
   // Rows read in place when pixels are contiguous within a row; otherwise one C-order copy.
   if (!(a.shape(1) <= 1 || a.strides(1) == 1) || !(a.shape(0) <= 1 || a.strides(0) >= a.shape(1)))
     a = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
   MaskSource s;
   s.kind = MaskSource::Kind::binary;
-  s.size = {static_cast<int>(a.shape(1)), static_cast<int>(a.shape(0))};
   if (a.shape(0) > std::numeric_limits<std::int32_t>::max() ||
       a.shape(1) > std::numeric_limits<std::int32_t>::max())
-    detail::fail(what, ": array too large");
+    detail::fail(where.str(), ": array too large");
+  s.size = {static_cast<int>(a.shape(1)), static_cast<int>(a.shape(0))};
   s.data = static_cast<const std::uint8_t*>(a.data());
   s.row_stride = a.shape(0) > 1 ? static_cast<std::size_t>(a.strides(0))
                                 : static_cast<std::size_t>(a.shape(1));
@@ -100,14 +129,15 @@ MaskSource binary_source(py::handle mask, const std::string& what, std::vector<p
   return s;
 }
 
-Detection make_detection(py::handle camera, py::handle class_id, py::handle score, py::handle mask,
-                         py::handle labels, py::handle value) {
+Detection make_detection(const py::object& camera, const py::object& class_id,
+                         const py::object& score, const py::object& mask, const py::object& labels,
+                         const py::object& value) {
   std::vector<py::object> keep;
-  const MaskSource source = mask_source(mask, labels, value, "Detection.mask", keep);
+  const MaskSource source = mask_source(mask, labels, value, {nullptr, "Detection.mask"}, keep);
   Detection d;
-  d.camera = index_arg(camera, "Detection.camera");
-  d.class_id = index_arg(class_id, "Detection.class_id");
-  d.score = score_arg(score, "Detection.score");
+  d.camera = index_arg(camera, {nullptr, "Detection.camera"});
+  d.class_id = index_arg(class_id, {nullptr, "Detection.class_id"});
+  d.score = score_arg(score, {nullptr, "Detection.score"});
   io::CocoRleScratch scratch;
   d.mask = build_mask(source, scratch, "Detection.mask");
   return d;
@@ -127,23 +157,29 @@ const char* const detection_doc =
 
 }  // namespace
 
-MaskSource mask_source(py::handle mask, py::handle labels, py::handle value,
-                       std::string_view what_v, std::vector<py::object>& keep) {
-  const std::string what(what_v);
+std::string Where::str() const {
+  std::string s = parent ? parent->str() : std::string();
+  s += part;
+  if (index >= 0) s += "[" + std::to_string(index) + "]";
+  return s;
+}
+
+MaskSource mask_source(py::handle mask, py::handle labels, py::handle value, const Where& where,
+                       std::vector<py::object>& keep) {
   if (!labels.is_none()) {
-    if (!mask.is_none()) detail::fail(what, ": give either mask or labels and value, not both");
-    if (value.is_none()) detail::fail(what, ": labels needs the instance's value");
+    if (!mask.is_none())
+      detail::fail(where.str(), ": give either mask or labels and value, not both");
+    if (value.is_none()) detail::fail(where.str(), ": labels needs the instance's value");
     const py::array a = py::array::ensure(labels);
     if (!a || (a.dtype().kind() != 'u' && a.dtype().kind() != 'i'))
-      throw py::type_error(what + ": labels must be an integer array [H, W]");
-    if (!is_integer(value)) throw py::type_error(what + ": value must be an int");
-    return binary_source(py::module_::import("numpy").attr("equal")(a, value), what, keep);
+      throw py::type_error(where.str() + ": labels must be an integer array [H, W]");
+    if (!is_integer(value)) throw py::type_error(where.str() + ": value must be an int");
+    return binary_source(py::module_::import("numpy").attr("equal")(a, value), where, keep);
   }
   if (mask.is_none())
-    detail::fail(what, ": missing (an array, a COCO RLE dict, or labels and value)");
-  if (py::isinstance<py::dict>(mask))
-    return rle_source(py::reinterpret_borrow<py::dict>(mask), what);
-  return binary_source(mask, what, keep);
+    detail::fail(where.str(), ": missing (an array, a COCO RLE dict, or labels and value)");
+  if (PyDict_Check(mask.ptr())) return rle_source(py::reinterpret_borrow<py::dict>(mask), where);
+  return binary_source(mask, where, keep);
 }
 
 InstanceMask build_mask(const MaskSource& s, io::CocoRleScratch& scratch, std::string_view what) {
@@ -161,37 +197,39 @@ InstanceMask build_mask(const MaskSource& s, io::CocoRleScratch& scratch, std::s
 
 std::vector<PendingDetection> pending_detections(py::handle detections,
                                                  std::vector<py::object>& keep) {
-  if (!py::isinstance<py::sequence>(detections) || py::isinstance<py::str>(detections) ||
-      py::isinstance<py::dict>(detections))
+  if (!PySequence_Check(detections.ptr()) || PyUnicode_Check(detections.ptr()) ||
+      PyDict_Check(detections.ptr()))
     throw py::type_error("detections: expected a list of mvp.Detection or dicts, got " +
                          type_name(detections));
   const auto seq = py::reinterpret_borrow<py::sequence>(detections);
+  const Keys& k = keys();
+  const auto* detection_type = py::detail::get_type_info(typeid(Detection));
   std::vector<PendingDetection> out(py::len(seq));
+  keep.reserve(keep.size() + out.size());
   for (std::size_t i = 0; i < out.size(); ++i) {
     py::object item = seq[i];
     PendingDetection& p = out[i];
-    if (py::isinstance<Detection>(item)) {
+    if (PyObject_TypeCheck(item.ptr(), detection_type->type)) {
       p.ready = &item.cast<const Detection&>();
       keep.push_back(std::move(item));
       continue;
     }
-    const std::string what = "detections[" + std::to_string(i) + "]";
-    if (!py::isinstance<py::dict>(item))
-      throw py::type_error(what + ": expected mvp.Detection or a dict, got " + type_name(item));
+    const Where at{nullptr, "detections", static_cast<long>(i)};
+    if (!PyDict_Check(item.ptr()))
+      throw py::type_error(at.str() + ": expected mvp.Detection or a dict, got " + type_name(item));
     const auto d = py::reinterpret_borrow<py::dict>(item);
-    const auto get = [&](const char* key) -> py::handle {
-      PyObject* v = PyDict_GetItemString(d.ptr(), key);  // borrowed from d, which is kept
-      return py::handle(v ? v : Py_None);
-    };
-    const py::handle camera = get("camera");
-    const py::handle cls = d.contains("class_id") ? get("class_id") : get("category_id");
-    if (camera.is_none()) detail::fail(what, ": missing 'camera'");
-    if (cls.is_none()) detail::fail(what, ": missing 'class_id' (or 'category_id')");
-    p.camera = index_arg(camera, what + "['camera']");
-    p.class_id = index_arg(cls, what + "['class_id']");
-    p.score = get("score").is_none() ? 1.f : score_arg(get("score"), what + "['score']");
-    const py::handle mask = d.contains("mask") ? get("mask") : get("segmentation");
-    p.mask = mask_source(mask, get("labels"), get("value"), what + ".mask", keep);
+    const py::handle camera = get(d, k.camera);
+    py::handle cls = get(d, k.class_id);
+    if (cls.is_none()) cls = get(d, k.category_id);
+    if (camera.is_none()) detail::fail(at.str(), ": missing 'camera'");
+    if (cls.is_none()) detail::fail(at.str(), ": missing 'class_id' (or 'category_id')");
+    p.camera = index_arg(camera, {&at, "['camera']"});
+    p.class_id = index_arg(cls, {&at, "['class_id']"});
+    const py::handle score = get(d, k.score);
+    p.score = score.is_none() ? 1.f : score_arg(score, {&at, "['score']"});
+    py::handle mask = get(d, k.mask);
+    if (mask.is_none()) mask = get(d, k.segmentation);
+    p.mask = mask_source(mask, get(d, k.labels), get(d, k.value), {&at, ".mask"}, keep);
     keep.push_back(std::move(item));
   }
   return out;
@@ -218,6 +256,7 @@ py::object wrap_detection(Detection detection) {
 }
 
 void register_detections(py::module_& m) {
+  keys();
   py::class_<Detection> cls(m, "Detection", detection_doc);
   cls.def(py::init(&make_detection), py::arg("camera"), py::arg("class_id"), py::arg("score") = 1.0,
           py::arg("mask") = py::none(), py::arg("labels") = py::none(),

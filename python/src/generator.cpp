@@ -19,9 +19,9 @@ namespace {
 
 // The arrays of one sweep, computed without the GIL and adopted by numpy after.
 struct SweepArrays {
-  std::vector<float> virtual_rows, real_rows, uv, depth;
-  std::vector<std::int32_t> meta;
-  std::vector<std::int64_t> real_index;
+  Buffer<float> virtual_rows, real_rows, uv, depth;
+  Buffer<std::int32_t> meta;
+  Buffer<std::int64_t> real_index;
   std::size_t virtual_cols = 0, real_cols = 0;
   std::vector<std::int64_t> det[7];  // DetectionStats counts, in stat_names order
   std::vector<bool> empty_frustum;
@@ -39,7 +39,8 @@ void fill_arrays(const GeneratorOutput<float>& out, const PointCloudView& cloud,
   a.virtual_cols = virtual_rows(out, a.virtual_rows);
   virtual_meta_rows(out, a.meta);
   a.real_cols = painted_rows(out, cloud, painted_fields, a.real_rows);
-  a.real_index.assign(out.painted_index.begin(), out.painted_index.end());
+  a.real_index.resize(out.painted_index.size());
+  std::copy(out.painted_index.begin(), out.painted_index.end(), a.real_index.begin());
   const std::size_t m = out.virtual_points.size();
   a.uv.resize(2 * m);
   a.depth.resize(m);
@@ -85,7 +86,7 @@ py::array_t<std::int64_t> int_array(std::vector<std::int64_t>& v) {
 
 class PyGenerator {
  public:
-  PyGenerator(py::handle cameras, const std::optional<std::string>& depth,
+  PyGenerator(const py::object& cameras, const std::optional<std::string>& depth,
               const std::string& sampler, int points_per_mask, std::uint64_t seed, bool parity,
               const std::optional<std::vector<std::string>>& classes, bool pad,
               double max_pixel_distance)
@@ -108,8 +109,8 @@ class PyGenerator {
     }
   }
 
-  py::dict generate(py::handle points, py::handle detections, std::uint64_t sweep,
-                    py::handle samples, bool copy) {
+  py::dict generate(const py::object& points, const py::object& detections, std::uint64_t sweep,
+                    const py::object& samples, bool copy) {
     // With the GIL: read every Python input.
     const CloudInput cloud = cloud_input(points, "points", copy);
     std::vector<py::object> keep;
@@ -258,13 +259,14 @@ void register_generator(py::module_& m) {
   const tools::PipelineOptions defaults;
   static const std::string doc = generator_doc();
   py::class_<PyGenerator>(m, "Generator", doc.c_str())
-      .def(py::init<py::handle, const std::optional<std::string>&, const std::string&, int,
+      .def(py::init<const py::object&, const std::optional<std::string>&, const std::string&, int,
                     std::uint64_t, bool, const std::optional<std::vector<std::string>>&, bool,
                     double>(),
            py::arg("cameras"), py::arg("depth") = py::none(), py::arg("sampler") = defaults.sampler,
            py::arg("points_per_mask") = defaults.points_per_mask, py::arg("seed") = 0,
            py::arg("parity") = false, py::arg("classes") = py::none(), py::arg("pad") = false,
-           py::arg("max_pixel_distance") = std::numeric_limits<double>::infinity(), doc.c_str())
+           py::arg("max_pixel_distance") = std::numeric_limits<double>::infinity(),
+           "See help(mvp.Generator): every argument is explained there.")
       .def("generate", &PyGenerator::generate, py::arg("points"), py::arg("detections"),
            py::arg("sweep") = 0, py::arg("samples") = py::none(), py::arg("copy") = false,
            "generate(points, detections, sweep=0, samples=None, copy=False) -> dict\n\n"

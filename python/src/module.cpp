@@ -134,7 +134,7 @@ PYBIND11_MODULE(_core, m) {
   m.attr("camera_models") = names_of<mvp::CameraModels<float>>();
   m.def(
       "point_layout",
-      [](py::handle points, bool copy) {
+      [](const py::object& points, bool copy) {
         const CloudInput in = cloud_input(points, "points", copy);
         py::dict d;
         d["address"] = reinterpret_cast<std::uintptr_t>(in.view.data());

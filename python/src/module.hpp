@@ -16,6 +16,8 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "app/pipeline.hpp"
@@ -27,13 +29,38 @@ namespace mvp::python {
 
 namespace py = pybind11;
 
+// std::allocator, except that resize() leaves new elements of trivial types uninitialised:
+// for the output arrays, which are written in full right after (saves a memset of each).
+template <class T>
+struct NoInit : std::allocator<T> {
+  using value_type = T;
+  template <class U>
+  struct rebind {
+    using other = NoInit<U>;
+  };
+  NoInit() = default;
+  template <class U>
+  NoInit(const NoInit<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+template <class T>
+using Buffer = std::vector<T, NoInit<T>>;
+
 // A numpy array that owns `values` (moved into a capsule, no copy), in C order of `shape`.
 // Needs the GIL.
-template <class T>
-py::array_t<T> adopt(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
-  auto owner = std::make_unique<std::vector<T>>(std::move(values));
+template <class T, class Alloc>
+py::array_t<T> adopt(std::vector<T, Alloc>&& values, std::vector<py::ssize_t> shape) {
+  using Vector = std::vector<T, Alloc>;
+  auto owner = std::make_unique<Vector>(std::move(values));
   const T* data = owner->data();
-  py::capsule base(owner.get(), [](void* p) { delete static_cast<std::vector<T>*>(p); });
+  py::capsule base(owner.get(), [](void* p) { delete static_cast<Vector*>(p); });
   owner.release();  // the capsule deletes it
   return py::array_t<T>(std::move(shape), data, base);
 }
@@ -76,10 +103,19 @@ struct MaskSource {
   std::vector<std::int64_t> counts;
 };
 
+// Where an argument sits, e.g. detections[3].mask['size'][0], for messages: a chain of parts
+// written out only when a message needs it (parsing a list of detections builds no string).
+struct Where {
+  const Where* parent = nullptr;
+  const char* part = "";
+  long index = -1;  // >= 0: "[index]" after part
+  std::string str() const;
+};
+
 // Reads a mask argument with the GIL: `mask` (an array or an RLE dict) or `labels` with
 // `value` (the pixels of a label image equal to value). Objects that must stay alive while the
-// source is read are appended to `keep`. `what` names the argument in messages.
-MaskSource mask_source(py::handle mask, py::handle labels, py::handle value, std::string_view what,
+// source is read are appended to `keep`. `where` names the argument in messages.
+MaskSource mask_source(py::handle mask, py::handle labels, py::handle value, const Where& where,
                        std::vector<py::object>& keep);
 // Decodes a mask source (no GIL needed). Throws mvp::Error naming `what` for a corrupt RLE.
 InstanceMask build_mask(const MaskSource& source, io::CocoRleScratch& scratch,

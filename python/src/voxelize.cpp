@@ -3,8 +3,10 @@
 // with the layouts of spconv's PointToVoxel and mmcv's Voxelization.
 #include <pybind11/stl.h>
 
+#include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "module.hpp"
 #include "mvp/core/error.hpp"
@@ -78,13 +80,83 @@ py::dict stats_dict(const VoxelStats& s) {
   return d;
 }
 
+// Output buffers, recycled: when numpy frees an array of voxelize(), its vector goes back to
+// the recycler of its mode and field, and the next call takes it, already sized, so that the
+// library's resize neither allocates nor zero-fills (what a C++ caller gets by reusing its
+// outputs; a training loop drops each sample's arrays before the next). Two vectors are kept
+// per field at most, so memory stays bounded by twice the largest output.
 template <class T>
-py::array_t<T> column(std::vector<T>&& v) {
-  return adopt(std::move(v), {static_cast<py::ssize_t>(v.size())});
+class Recycler {
+ public:
+  std::vector<T> take() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (kept_.empty()) return {};
+    std::vector<T> v = std::move(kept_.back());
+    kept_.pop_back();
+    return v;
+  }
+  void give(std::vector<T>&& v) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (kept_.size() < 2) kept_.push_back(std::move(v));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::vector<T>> kept_;
+};
+
+// One recycler per mode P and field I; never destroyed (arrays may outlive the module's
+// teardown).
+template <class P, int I, class T>
+Recycler<T>& recycler() {
+  static auto* r = new Recycler<T>;
+  return *r;
 }
+
+// A numpy array owning `v` (no copy), whose vector goes to `r` when the array is freed.
 template <class T>
-py::array_t<T> rows(std::vector<T>&& v, std::size_t m, std::size_t cols) {
-  return adopt(std::move(v), {static_cast<py::ssize_t>(m), static_cast<py::ssize_t>(cols)});
+py::array_t<T> adopt_recycled(std::vector<T>&& v, std::vector<py::ssize_t> shape, Recycler<T>& r) {
+  struct Holder {
+    std::vector<T> values;
+    Recycler<T>* recycler;
+  };
+  auto holder = std::make_unique<Holder>(Holder{std::move(v), &r});
+  const T* data = holder->values.data();
+  py::capsule base(holder.get(), [](void* p) {
+    auto* h = static_cast<Holder*>(p);
+    h->recycler->give(std::move(h->values));
+    delete h;
+  });
+  holder.release();
+  return py::array_t<T>(std::move(shape), data, base);
+}
+
+// f<I>(key, vector, shape) for every output vector of mode P: the dict key and the array shape
+// it is returned with (meaningful once the pooling has run).
+template <class P, class F>
+void for_each_output(typename P::Output& out, F&& f) {
+  using Shape = std::vector<py::ssize_t>;
+  const auto m = static_cast<py::ssize_t>(out.num_voxels);
+  f.template operator()<0>("coords", out.coords, Shape{m, 3});
+  if constexpr (std::is_same_v<P, HardPooling<S>>) {
+    f.template operator()<1>("voxels", out.voxels,
+                             Shape{m, static_cast<py::ssize_t>(out.max_points),
+                                   static_cast<py::ssize_t>(out.num_channels)});
+    f.template operator()<2>("num_points", out.num_points, Shape{m});
+  } else if constexpr (std::is_same_v<P, DynamicPooling<S>>) {
+    f.template operator()<1>("point_voxel", out.point_voxel,
+                             Shape{static_cast<py::ssize_t>(out.point_voxel.size())});
+    f.template operator()<2>("num_points", out.num_points, Shape{m});
+  } else {
+    f.template operator()<1>("features", out.features,
+                             Shape{m, static_cast<py::ssize_t>(out.num_channels)});
+    if constexpr (std::is_same_v<P, MeanPooling<S>>) {
+      f.template operator()<2>("num_points", out.num_points, Shape{m});
+    } else {
+      f.template operator()<2>("num_real", out.num_real, Shape{m});
+      f.template operator()<3>("num_virtual", out.num_virtual, Shape{m});
+    }
+  }
 }
 
 struct Request {
@@ -97,6 +169,9 @@ struct Request {
 template <class P>
 py::dict run(const P& policy, const Request& r) {
   typename P::Output out;
+  for_each_output<P>(out, [&]<int I, class T>(const char*, std::vector<T>& v, const auto&) {
+    v = recycler<P, I, T>().take();
+  });
   VoxelStats stats;
   {
     py::gil_scoped_release release;
@@ -109,34 +184,19 @@ py::dict run(const P& policy, const Request& r) {
       stats = policy.pool(r.grid, r.cloud, out, ws);
   }
   py::dict d;
-  const std::size_t m = out.num_voxels;
-  d["coords"] = rows(std::move(out.coords), m, 3);
-  if constexpr (std::is_same_v<P, HardPooling<S>>) {
-    d["voxels"] = adopt(std::move(out.voxels),
-                        {static_cast<py::ssize_t>(m), static_cast<py::ssize_t>(out.max_points),
-                         static_cast<py::ssize_t>(out.num_channels)});
-    d["num_points"] = column(std::move(out.num_points));
-  } else if constexpr (std::is_same_v<P, DynamicPooling<S>>) {
-    d["point_voxel"] = column(std::move(out.point_voxel));
-    d["num_points"] = column(std::move(out.num_points));
-  } else {
-    d["features"] = rows(std::move(out.features), m, out.num_channels);
-    if constexpr (std::is_same_v<P, MeanPooling<S>>) {
-      d["num_points"] = column(std::move(out.num_points));
-    } else {
-      d["num_real"] = column(std::move(out.num_real));
-      d["num_virtual"] = column(std::move(out.num_virtual));
-      d["real_channels"] = out.real_channels;
-    }
-  }
+  for_each_output<P>(out, [&]<int I, class T>(const char* key, std::vector<T>& v, auto shape) {
+    d[key] = adopt_recycled(std::move(v), std::move(shape), recycler<P, I, T>());
+  });
+  if constexpr (std::is_same_v<typename P::Output, SplitVoxels<S>>)
+    d["real_channels"] = out.real_channels;
   d["stats"] = stats_dict(stats);
   return d;
 }
 
-py::dict voxelize(py::handle points, py::handle voxel_size, py::handle point_range,
-                  const std::optional<std::string>& mode_arg, py::handle virtual_points,
-                  std::optional<std::size_t> max_points, std::optional<std::size_t> max_voxels,
-                  const std::optional<std::string>& order,
+py::dict voxelize(const py::object& points, const py::object& voxel_size,
+                  const py::object& point_range, const std::optional<std::string>& mode_arg,
+                  const py::object& virtual_points, std::optional<std::size_t> max_points,
+                  std::optional<std::size_t> max_voxels, const std::optional<std::string>& order,
                   const std::optional<std::string>& boundary,
                   const std::optional<std::string>& preset_name, bool copy) {
   const std::optional<Preset> preset = preset_of(preset_name);

@@ -260,3 +260,12 @@ def test_frame_and_demo_scene():
     assert close.mean() > 0.9
     with pytest.raises(mvp.Error):
         demo.depth_at(6, [1.0], [1.0])
+
+
+def test_readme_python_example(capsys, monkeypatch):
+    """The README's Python block runs from the repository root and prints what it says."""
+    readme = (STUB.parents[2] / "README.md").read_text()
+    block = readme.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(STUB.parents[2])
+    exec(compile(block, "README.md", "exec"), {})
+    assert capsys.readouterr().out.strip() == "(3300, 14) (1682, 16)"

@@ -267,3 +267,25 @@ def test_strided_inputs_give_the_same_voxels():
         got = mvp.voxelize(view, SIZE, RANGE, mode="mean")
         for key in ("features", "coords", "num_points"):
             assert_identical(got[key], base[key], f"{name}: {key}")
+
+
+@pytest.mark.parametrize("mode", ["mean", "split", "hard", "dynamic"])
+def test_recycled_buffers_hold_no_stale_values(mode, tmp_path):
+    """Output vectors go back to voxelize when numpy frees them; a later call on a smaller cloud
+    reuses them (already sized, not cleared) and must still equal a fresh C++ call."""
+    big, small = clustered(n=6000, fields=5, seed=8), clustered(n=700, fields=5, seed=9)
+    virt_big, virt_small = clustered(n=3000, fields=16, seed=10), clustered(n=200, fields=16, seed=11)
+    kw = {"mode": mode, **({"virtual": virt_big} if mode == "split" else {})}
+    for _ in range(3):  # fill both kept vectors of every field with the big cloud's values
+        first = mvp.voxelize(big, SIZE, RANGE, **kw)
+        second = mvp.voxelize(big, SIZE, RANGE, **kw)
+        del first, second
+    kw = {"mode": mode, **({"virtual": virt_small} if mode == "split" else {})}
+    got = mvp.voxelize(small, SIZE, RANGE, **kw)
+    ref = reference(mode, small, virt_small if mode == "split" else None, tmp=tmp_path)
+    compare_with_reference(got, ref, f"recycled {mode}")
+    keep = got["coords"]
+    del got
+    again = mvp.voxelize(big, SIZE, RANGE, mode=mode,
+                         **({"virtual": virt_big} if mode == "split" else {}))
+    assert not np.shares_memory(keep, again["coords"])  # a live array's buffer is never reused

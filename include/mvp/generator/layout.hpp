@@ -5,7 +5,8 @@
 //   painted_rows: [P, F + K + 1]  the input point's first F fields || one-hot(K) || score
 //                 (F = 4 x y z intensity, K = 10: the reference's 15 columns)
 //   virtual_meta_rows: int32 [M, 3]  camera, detection, index of the depth's source point
-// `dst` is resized (never shrunk below its capacity) and overwritten.
+// `dst` (a std::vector with any allocator) is resized (never shrunk below its capacity) and
+// overwritten.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -16,8 +17,8 @@
 
 namespace mvp {
 
-template <class Scalar>
-std::size_t virtual_rows(const GeneratorOutput<Scalar>& out, std::vector<float>& dst) {
+template <class Scalar, class Alloc>
+std::size_t virtual_rows(const GeneratorOutput<Scalar>& out, std::vector<float, Alloc>& dst) {
   const std::size_t K1 = out.feature_size(), cols = 3 + K1;
   dst.resize(out.virtual_points.size() * cols);
   for (std::size_t i = 0; i < out.virtual_points.size(); ++i) {
@@ -32,8 +33,9 @@ std::size_t virtual_rows(const GeneratorOutput<Scalar>& out, std::vector<float>&
   return cols;
 }
 
-template <class Scalar>
-std::size_t virtual_meta_rows(const GeneratorOutput<Scalar>& out, std::vector<std::int32_t>& dst) {
+template <class Scalar, class Alloc>
+std::size_t virtual_meta_rows(const GeneratorOutput<Scalar>& out,
+                              std::vector<std::int32_t, Alloc>& dst) {
   dst.resize(3 * out.virtual_points.size());
   for (std::size_t i = 0; i < out.virtual_points.size(); ++i) {
     const auto& vp = out.virtual_points[i];
@@ -44,9 +46,9 @@ std::size_t virtual_meta_rows(const GeneratorOutput<Scalar>& out, std::vector<st
   return 3;
 }
 
-template <class Scalar>
+template <class Scalar, class Alloc>
 std::size_t painted_rows(const GeneratorOutput<Scalar>& out, const PointCloudView& cloud,
-                         std::size_t fields, std::vector<float>& dst) {
+                         std::size_t fields, std::vector<float, Alloc>& dst) {
   if (fields > cloud.num_fields())
     detail::fail("painted_rows: ", fields, " fields requested, the cloud has ", cloud.num_fields());
   const std::size_t K1 = out.feature_size(), cols = fields + K1;
