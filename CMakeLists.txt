@@ -19,7 +19,7 @@ option(MVP_INSTALL "Generate the install target" ${PROJECT_IS_TOP_LEVEL})
 # Python_EXECUTABLE says otherwise (Debian's numpy, pytest and torch live there). On by default
 # at top level when pybind11 is found, except in sanitizer builds: an instrumented module does
 # not load into an uninstrumented interpreter.
-if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+if(PROJECT_IS_TOP_LEVEL AND NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the mvp module")
 endif()
 set(_mvp_python_default OFF)

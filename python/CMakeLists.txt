@@ -54,7 +54,8 @@ if(MVP_BUILD_TESTS)
   foreach(_test ${_mvp_pytests})
     get_filename_component(_name ${_test} NAME_WE)
     add_test(NAME python_${_name}
-             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${_test}
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                     --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-${_name} ${_test}
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(python_${_name} PROPERTIES ENVIRONMENT "${_mvp_python_env}")
   endforeach()

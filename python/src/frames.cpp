@@ -179,8 +179,12 @@ void register_frames(py::module_& m) {
       .def_readonly("detections", &PyDemo::detections)
       .def_readonly("classes", &PyDemo::classes)
       .def_property_readonly(
-          "point_object", [](const PyDemo& d) { return d.demo.scene.point_object; },
-          "per point: the id of the object it hit, or -1 (ground, walls)")
+          "point_object",
+          [](const PyDemo& d) {
+            std::vector<std::int32_t> ids = d.demo.scene.point_object;
+            return adopt(std::move(ids), {static_cast<py::ssize_t>(ids.size())});
+          },
+          "int32 [N]: per point, the id of the object it hit, or -1 (ground, walls)")
       .def_property_readonly("boxes", [](const PyDemo& d) { return box_array(d.demo.boxes); })
       .def_property_readonly("box_classes",
                              [](const PyDemo& d) { return box_classes(d.demo.boxes); })
