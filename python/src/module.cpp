@@ -7,7 +7,6 @@
 
 #include "module.hpp"
 #include "mvp/camera/models.hpp"
-#include "mvp/completion/strategies.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/type_list.hpp"
 #include "mvp/sampling/samplers.hpp"
@@ -129,7 +128,7 @@ PYBIND11_MODULE(_core, m) {
   // mvp::Error (bad configuration or input; the message names the field and the value).
   py::register_exception<mvp::Error>(m, "Error", PyExc_ValueError);
   // The policy lists (core/type_list.hpp): the names that Camera, Generator and voxelize take.
-  m.attr("depth_strategies") = names_of<mvp::DepthStrategies>();
+  m.attr("depth_strategies") = py::tuple(py::cast(mvp::tools::depth_strategy_names()));
   m.attr("samplers") = names_of<mvp::MaskSamplers>();
   m.attr("camera_models") = names_of<mvp::CameraModels<float>>();
   m.def(
