@@ -4,8 +4,11 @@
 //                 (K = 10: the reference's 14 columns)
 //   painted_rows: [P, F + K + 1]  the input point's first F fields || one-hot(K) || score
 //                 (F = 4 x y z intensity, K = 10: the reference's 15 columns)
-// `dst` is resized (never shrunk below its capacity) and overwritten.
+//   virtual_meta_rows: int32 [M, 3]  camera, detection, index of the depth's source point
+// `dst` (a std::vector with any allocator) is resized (never shrunk below its capacity) and
+// overwritten.
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "mvp/core/error.hpp"
@@ -14,8 +17,8 @@
 
 namespace mvp {
 
-template <class Scalar>
-std::size_t virtual_rows(const GeneratorOutput<Scalar>& out, std::vector<float>& dst) {
+template <class Scalar, class Alloc>
+std::size_t virtual_rows(const GeneratorOutput<Scalar>& out, std::vector<float, Alloc>& dst) {
   const std::size_t K1 = out.feature_size(), cols = 3 + K1;
   dst.resize(out.virtual_points.size() * cols);
   for (std::size_t i = 0; i < out.virtual_points.size(); ++i) {
@@ -30,9 +33,22 @@ std::size_t virtual_rows(const GeneratorOutput<Scalar>& out, std::vector<float>&
   return cols;
 }
 
-template <class Scalar>
+template <class Scalar, class Alloc>
+std::size_t virtual_meta_rows(const GeneratorOutput<Scalar>& out,
+                              std::vector<std::int32_t, Alloc>& dst) {
+  dst.resize(3 * out.virtual_points.size());
+  for (std::size_t i = 0; i < out.virtual_points.size(); ++i) {
+    const auto& vp = out.virtual_points[i];
+    dst[3 * i] = vp.camera;
+    dst[3 * i + 1] = vp.detection;
+    dst[3 * i + 2] = vp.source;
+  }
+  return 3;
+}
+
+template <class Scalar, class Alloc>
 std::size_t painted_rows(const GeneratorOutput<Scalar>& out, const PointCloudView& cloud,
-                         std::size_t fields, std::vector<float>& dst) {
+                         std::size_t fields, std::vector<float, Alloc>& dst) {
   if (fields > cloud.num_fields())
     detail::fail("painted_rows: ", fields, " fields requested, the cloud has ", cloud.num_fields());
   const std::size_t K1 = out.feature_size(), cols = fields + K1;
