@@ -16,6 +16,7 @@
 
 #include "mvp/index/image_grid.hpp"
 #include "support/allocation_counter.hpp"
+#include "support/brute_index.hpp"
 
 template class mvp::ImageGrid<float>;
 template class mvp::ImageGrid<double>;
@@ -24,39 +25,6 @@ namespace {
 
 template <class S>
 using Points = std::vector<mvp::Vec2<S>>;
-
-// ---- The oracle: every point's distance, sorted by (distance, index). -----------------------
-
-template <class S>
-struct Hit {
-  std::uint32_t index;
-  S sq_dist;
-};
-
-template <class S>
-std::vector<Hit<S>> all_sorted(const Points<S>& pts, const mvp::Vec2<S>& q) {
-  std::vector<Hit<S>> hits;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const S du = pts[i].x() - q.x(), dv = pts[i].y() - q.y();
-    hits.push_back({static_cast<std::uint32_t>(i), du * du + dv * dv});
-  }
-  std::sort(hits.begin(), hits.end(), [](const Hit<S>& a, const Hit<S>& b) {
-    if (a.sq_dist != b.sq_dist) return a.sq_dist < b.sq_dist;
-    return a.index < b.index;
-  });
-  return hits;
-}
-
-// The first `k` hits with sq_dist <= limit.
-template <class S>
-std::vector<Hit<S>> oracle_prefix(const std::vector<Hit<S>>& sorted, std::size_t k, S limit) {
-  std::vector<Hit<S>> out;
-  for (const Hit<S>& h : sorted) {
-    if (out.size() == k || !(h.sq_dist <= limit)) break;
-    out.push_back(h);
-  }
-  return out;
-}
 
 // ---- Point sets (fixed seeds). -----------------------------------------------------------
 
@@ -196,46 +164,39 @@ struct Mismatches {
   }
 };
 
-template <class S>
-bool same(const std::vector<Hit<S>>& expected, const mvp::Neighbor<S>* got, std::size_t n) {
-  if (expected.size() != n) return false;
-  for (std::size_t i = 0; i < n; ++i)
-    if (expected[i].index != got[i].index || expected[i].sq_dist != got[i].sq_dist) return false;
-  return true;
-}
-
-// Checks every query kind against the oracle; returns the mismatches.
+// Checks every query kind against the brute-force index (the PixelIndex oracle of
+// support/brute_index.hpp, itself checked by hand below); returns the mismatches.
 template <class S>
 Mismatches compare(const mvp::ImageGrid<S>& grid, const Points<S>& pts, const Points<S>& queries) {
   constexpr S inf = std::numeric_limits<S>::infinity();
+  mvp::test::BruteForceIndex<S> brute;
+  brute.build(pts);
   Mismatches bad;
-  std::vector<mvp::Neighbor<S>> out(pts.size() + 16), radius_out;
+  std::vector<mvp::Neighbor<S>> out(pts.size() + 16), expected(pts.size() + 16), radius_out,
+      radius_expected, sorted;
   const std::size_t n = pts.size();
   const std::size_t ks[] = {1, 2, 3, 4, 8, 16, n, n + 3};
   for (const auto& q : queries) {
-    const auto sorted = all_sorted(pts, q);
+    brute.radius(q, inf, sorted);  // every point, by (sq_dist, index)
     // Distance limits: none, +0 and -0, and the distances of a few ranks (so limits hit ties
     // exactly).
     std::vector<S> limits = {inf, S(0), -S(0), S(2.25)};
     for (std::size_t rank : {std::size_t{0}, std::size_t{3}, n / 2})
-      if (rank < n) limits.push_back(sorted[rank].sq_dist);
+      if (rank < sorted.size()) limits.push_back(sorted[rank].sq_dist);
 
     for (S limit : limits) {
-      const auto expected = oracle_prefix(sorted, 1, limit);
-      const auto got = grid.nearest(q, limit);
-      const bool ok = got ? same(expected, &*got, 1) : expected.empty();
-      if (!ok) bad.add(describe("nearest", q, 1, limit));
+      if (grid.nearest(q, limit) != brute.nearest(q, limit))
+        bad.add(describe("nearest", q, 1, limit));
       for (std::size_t k : ks) {
-        const std::size_t m = grid.knn(q, k, out, limit);
-        if (!same(oracle_prefix(sorted, k, limit), out.data(), m))
+        const std::size_t m = grid.knn(q, k, out, limit), e = brute.knn(q, k, expected, limit);
+        if (m != e || !std::equal(out.begin(), out.begin() + long(m), expected.begin()))
           bad.add(describe("knn", q, k, limit));
       }
     }
     for (S sq_radius : {S(0), S(1), S(6.25), S(100), S(2500), inf, limits.back()}) {
       grid.radius(q, sq_radius, radius_out);
-      if (!same(oracle_prefix(sorted, sorted.size(), sq_radius), radius_out.data(),
-                radius_out.size()))
-        bad.add(describe("radius", q, 0, sq_radius));
+      brute.radius(q, sq_radius, radius_expected);
+      if (radius_out != radius_expected) bad.add(describe("radius", q, 0, sq_radius));
     }
   }
   return bad;
@@ -261,6 +222,30 @@ void check_set(const char* name, const Points<S>& pts,
 }
 
 }  // namespace
+
+TEST_CASE_TEMPLATE("the brute-force oracle gives the results worked out by hand", S, float,
+                   double) {
+  // Distances from (0, 0): 0 (index 3), 25 (indices 0, 1, 4: a duplicate and a tie), 2 (2).
+  const Points<S> pts = {{S(3), S(4)}, {S(0), S(5)}, {S(1), S(1)}, {S(0), S(0)}, {S(3), S(4)}};
+  mvp::test::BruteForceIndex<S> brute;
+  brute.build(pts);
+  using N = mvp::Neighbor<S>;
+  const mvp::Vec2<S> origin(0, 0);
+  CHECK(brute.nearest(origin, S(1e9)) == N{3, S(0)});
+  CHECK(brute.nearest(mvp::Vec2<S>(3, 4), S(0)) == N{0, S(0)});  // the duplicate's lower index
+  CHECK_FALSE(brute.nearest(mvp::Vec2<S>(S(0.5), S(9)), S(0.2)).has_value());
+  std::vector<N> out(5);
+  REQUIRE(brute.knn(origin, 4, out, S(25)) == 4);
+  CHECK(std::vector<N>(out.begin(), out.begin() + 4) ==
+        std::vector<N>{{3, S(0)}, {2, S(2)}, {0, S(25)}, {1, S(25)}});
+  CHECK(brute.knn(origin, 5, out, S(24.9)) == 2);
+  std::vector<N> all;
+  brute.radius(origin, S(25), all);
+  CHECK(all == std::vector<N>{{3, S(0)}, {2, S(2)}, {0, S(25)}, {1, S(25)}, {4, S(25)}});
+  brute.radius(mvp::Vec2<S>(std::numeric_limits<S>::quiet_NaN(), 0), S(100), all);
+  CHECK(all.empty());
+  CHECK_FALSE(brute.nearest(origin, S(-1)).has_value());
+}
 
 TEST_CASE_TEMPLATE("ImageGrid equals brute force on uniform sets of many sizes", S, float, double) {
   unsigned seed = 10;
@@ -366,15 +351,15 @@ TEST_CASE_TEMPLATE("ImageGrid caps the number of cells for degenerate boxes", S,
     grid.build(line_set<S>(n, 2, 2), cell);
     CHECK(grid.cols() * grid.rows() <= mvp::ImageGrid<S>::max_cells(n));
   }
-  // The automatic size aims at kAutoPointsPerCell points per cell on a uniform set, and at one
+  // The automatic size aims at auto_points_per_cell points per cell on a uniform set, and at one
   // cell for a handful of points.
   grid.build(uniform_set<S>(10000, 400, 100, 3));
   const double per_cell = 10000.0 / double(grid.cols() * grid.rows());
-  CHECK(per_cell >= 0.75 * mvp::ImageGrid<S>::kAutoPointsPerCell);
-  CHECK(per_cell <= 1.5 * mvp::ImageGrid<S>::kAutoPointsPerCell);
-  grid.build(uniform_set<S>(mvp::ImageGrid<S>::kOneCellMax, 400, 100, 3));
+  CHECK(per_cell >= 0.75 * mvp::ImageGrid<S>::auto_points_per_cell);
+  CHECK(per_cell <= 1.5 * mvp::ImageGrid<S>::auto_points_per_cell);
+  grid.build(uniform_set<S>(mvp::ImageGrid<S>::one_cell_max, 400, 100, 3));
   CHECK(grid.cols() * grid.rows() == 1);
-  grid.build(uniform_set<S>(mvp::ImageGrid<S>::kOneCellMax + 1, 400, 100, 3));
+  grid.build(uniform_set<S>(mvp::ImageGrid<S>::one_cell_max + 1, 400, 100, 3));
   CHECK(grid.cols() * grid.rows() > 1);
   // An explicit size is used as given when it fits the cap.
   grid.build(uniform_set<S>(1000, 100, 50, 4), S(10));

@@ -23,11 +23,11 @@
 // or NaN distance limit, or an empty grid give no result.
 //
 // Cell size: 0 (the default) chooses it from the point count and the bounding box so that
-// there are about kAutoPointsPerCell points per cell; a given size is used as is, except that
+// there are about auto_points_per_cell points per cell; a given size is used as is, except that
 // the number of cells is capped at max_cells(n) = 4 n + 64 (the size is enlarged until it
 // fits), so memory is O(points) even for degenerate boxes (collinear points, a far outlier).
 //
-// Input points must be finite with |u|, |v| <= kMaxCoord (1e15 px, which keeps squared
+// Input points must be finite with |u|, |v| <= max_coord (1e15 px, which keeps squared
 // distances finite in float); build() throws mvp::Error naming the first offending index. The
 // generator filters non-finite points before projection, so this never fires on real data.
 //
@@ -97,17 +97,17 @@ class ImageGrid {
   static_assert(std::is_floating_point_v<Scalar>, "ImageGrid: Scalar must be float or double");
 
  public:
-  static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
+  static constexpr Scalar inf = std::numeric_limits<Scalar>::infinity();
   // Largest accepted |u| or |v| of a built point, in pixels.
-  static constexpr Scalar kMaxCoord = Scalar(1e15);
+  static constexpr Scalar max_coord = Scalar(1e15);
   // Mean points per cell aimed at by the automatic cell size. Measured (bench_image_grid, A/B
   // of the whole build + query loop): 1 is 15-30% faster than 2 for nearest queries and 5-10%
   // slower for 8-NN; nearest is the default depth strategy. For k-NN-heavy use, an explicit
   // cell size of about sqrt(2 * box area / n) pixels (2 points per cell) is slightly faster.
-  static constexpr double kAutoPointsPerCell = 1.0;
+  static constexpr double auto_points_per_cell = 1.0;
   // Up to this many points the automatic grid is one cell: scanning them all is cheaper than
   // walking cells.
-  static constexpr std::size_t kOneCellMax = 24;
+  static constexpr std::size_t one_cell_max = 24;
   // Most cells a grid over n points may have.
   static constexpr std::size_t max_cells(std::size_t n) {
     return std::min<std::size_t>(4 * n + 64, std::size_t{1} << 31);
@@ -139,12 +139,12 @@ class ImageGrid {
 
   // The nearest point with sq_dist <= max_sq_dist (pixels^2); ties to the lowest index.
   std::optional<Neighbor<Scalar>> nearest(const Vec2<Scalar>& q_uv,
-                                          Scalar max_sq_dist = kInf) const;
+                                          Scalar max_sq_dist = inf) const;
 
   // The min(k, size()) nearest points with sq_dist <= max_sq_dist, written to out[0, n) sorted by
   // (sq_dist, index); returns n. Throws mvp::Error if out.size() < k.
   std::size_t knn(const Vec2<Scalar>& q_uv, std::size_t k, std::span<Neighbor<Scalar>> out,
-                  Scalar max_sq_dist = kInf) const;
+                  Scalar max_sq_dist = inf) const;
 
   // All points with sq_dist <= sq_radius (pixels^2), sorted by (sq_dist, index), replacing the
   // contents of out.
@@ -154,9 +154,9 @@ class ImageGrid {
   struct Uv {
     Scalar u, v;
   };
-  static constexpr std::uint32_t kNoIndex = std::numeric_limits<std::uint32_t>::max();
-  static constexpr Scalar kEps = std::numeric_limits<Scalar>::epsilon();
-  static constexpr std::ptrdiff_t kFirstRing = 1;
+  static constexpr std::uint32_t no_index = std::numeric_limits<std::uint32_t>::max();
+  static constexpr Scalar eps = std::numeric_limits<Scalar>::epsilon();
+  static constexpr std::ptrdiff_t first_ring = 1;
 
   // One expression for point distances and for cell lower bounds, so that both round alike.
   static Scalar sq_norm(Scalar du, Scalar dv) { return du * du + dv * dv; }
@@ -215,17 +215,17 @@ requires std::invocable<UvOf&, std::size_t>
 void ImageGrid<Scalar>::build(std::size_t num_points, UvOf&& uv_of, Scalar cell_size) {
   size_ = 0;
   cols_ = rows_ = 0;
-  if (!(cell_size >= 0 && cell_size < kInf))
+  if (!(cell_size >= 0 && cell_size < inf))
     detail::fail("ImageGrid::build: cell_size = ", cell_size,
                  " px (must be finite and >= 0; 0 = automatic)");
-  if (num_points >= kNoIndex)
+  if (num_points >= no_index)
     detail::fail("ImageGrid::build: num_points = ", num_points, " exceeds the 32-bit index range");
   if (num_points == 0) return;
   const std::size_t n = num_points;
 
   // Pass 1: bounding box and input check. min / max pass over NaN, so NaN is looked for
   // separately; infinities and huge values show in the box.
-  Scalar u_min = kInf, u_max = -kInf, v_min = kInf, v_max = -kInf;
+  Scalar u_min = inf, u_max = -inf, v_min = inf, v_max = -inf;
   bool nan = false;
   for (std::size_t i = 0; i < n; ++i) {
     const auto& p = uv_of(i);
@@ -236,14 +236,14 @@ void ImageGrid<Scalar>::build(std::size_t num_points, UvOf&& uv_of, Scalar cell_
     v_min = std::min(v_min, v);
     v_max = std::max(v_max, v);
   }
-  const bool ok = !nan && u_min >= -kMaxCoord && u_max <= kMaxCoord && v_min >= -kMaxCoord &&
-                  v_max <= kMaxCoord;
+  const bool ok = !nan && u_min >= -max_coord && u_max <= max_coord && v_min >= -max_coord &&
+                  v_max <= max_coord;
   if (!ok) {
     for (std::size_t i = 0; i < n; ++i) {
       const auto& p = uv_of(i);
-      if (!(std::abs(p.x()) <= kMaxCoord && std::abs(p.y()) <= kMaxCoord))
+      if (!(std::abs(p.x()) <= max_coord && std::abs(p.y()) <= max_coord))
         detail::fail("ImageGrid::build: point ", i, " = (", p.x(), ", ", p.y(),
-                     ") px is not finite or exceeds |", kMaxCoord, "|");
+                     ") px is not finite or exceeds |", max_coord, "|");
     }
   }
 
@@ -260,8 +260,8 @@ void ImageGrid<Scalar>::build(std::size_t num_points, UvOf&& uv_of, Scalar cell_
   const double cap = double(max_cells(n));
   const Scalar coord_mag =
       std::max({std::abs(u_min), std::abs(u_max), std::abs(v_min), std::abs(v_max), Scalar(1)});
-  const Scalar min_cell = 4 * kEps * coord_mag;
-  const double auto_cells = n <= kOneCellMax ? 1.0 : double(n) / kAutoPointsPerCell;
+  const Scalar min_cell = 4 * eps * coord_mag;
+  const double auto_cells = n <= one_cell_max ? 1.0 : double(n) / auto_points_per_cell;
   double s = cell_size > 0 ? double(cell_size) : size_for_cells(auto_cells);
   Scalar t_u = 0, t_v = 0;  // bounding-box maximum in cell units
   for (bool first = true;; first = false) {
@@ -277,7 +277,7 @@ void ImageGrid<Scalar>::build(std::size_t num_points, UvOf&& uv_of, Scalar cell_
   cols_ = static_cast<std::size_t>(t_u) + 1;
   rows_ = static_cast<std::size_t>(t_v) + 1;
   const std::size_t num_cells = cols_ * rows_;
-  margin_ = 8 * kEps * (coord_mag + Scalar(std::max(cols_, rows_) + 1) * cell_);
+  margin_ = 8 * eps * (coord_mag + Scalar(std::max(cols_, rows_) + 1) * cell_);
 
   if (n > capacity_) {
     uv_.resize(n);
@@ -348,18 +348,18 @@ void ImageGrid<Scalar>::ring_search(Scalar qu, Scalar qv, Visit&& visit, Bound&&
       visit(cell_begin(y, x), cell_begin(y, x + 1));
     }
   };
-  // Rings 0 to kFirstRing as row runs.
+  // Rings 0 to first_ring as row runs.
   {
-    const I x_lo = std::max<I>(qx - kFirstRing, 0), x_hi = std::min<I>(qx + kFirstRing, cols - 1);
-    const I y_hi = std::min<I>(qy + kFirstRing, rows - 1);
-    for (I y = std::max<I>(qy - kFirstRing, 0); y <= y_hi; ++y)
+    const I x_lo = std::max<I>(qx - first_ring, 0), x_hi = std::min<I>(qx + first_ring, cols - 1);
+    const I y_hi = std::min<I>(qy + first_ring, rows - 1);
+    for (I y = std::max<I>(qy - first_ring, 0); y <= y_hi; ++y)
       visit(cell_begin(y, x_lo), cell_begin(y, x_hi + 1));
   }
-  for (I r = kFirstRing;; ++r) {
+  for (I r = first_ring;; ++r) {
     const I x_lo = std::max<I>(qx - r, 0), x_hi = std::min<I>(qx + r, cols - 1);
     const I y_lo = std::max<I>(qy - r, 0), y_hi = std::min<I>(qy + r, rows - 1);
     // Lower bound on |u - q_u| or |v - q_v| over every cell outside the visited rectangle.
-    Scalar gap = kInf;
+    Scalar gap = inf;
     bool more = false;
     const auto side = [&](bool exists, Scalar side_gap) {
       if (!exists) return;
@@ -390,7 +390,7 @@ std::optional<Neighbor<Scalar>> ImageGrid<Scalar>::nearest(const Vec2<Scalar>& q
   const Scalar qu = q_uv.x(), qv = q_uv.y();
   using Key = detail::RankKey<Scalar>;
   // + 0 turns a limit of -0 into +0, whose bits order correctly.
-  typename Key::Type best = Key::make(max_sq_dist + Scalar(0), kNoIndex);
+  typename Key::Type best = Key::make(max_sq_dist + Scalar(0), no_index);
   ring_search(
       qu, qv,
       [&best, this, qu, qv](std::size_t begin, std::size_t end) {
@@ -401,7 +401,7 @@ std::optional<Neighbor<Scalar>> ImageGrid<Scalar>::nearest(const Vec2<Scalar>& q
         best = b;
       },
       [&best] { return Key::sq_dist(best); });
-  if (Key::index(best) == kNoIndex) return std::nullopt;
+  if (Key::index(best) == no_index) return std::nullopt;
   return Neighbor<Scalar>{Key::index(best), Key::sq_dist(best)};
 }
 
@@ -417,7 +417,7 @@ std::size_t ImageGrid<Scalar>::knn(const Vec2<Scalar>& q_uv, std::size_t k,
   std::size_t count = 0;
   // The bar a candidate must beat: best[k - 1] once k are kept, before that max_sq_dist with an
   // index no point has (so sq_dist == max_sq_dist passes).
-  Neighbor<Scalar> worst{kNoIndex, max_sq_dist};
+  Neighbor<Scalar> worst{no_index, max_sq_dist};
   ring_search(
       qu, qv,
       [&worst, &count, best, k, this, qu, qv](std::size_t begin, std::size_t end) {
@@ -447,7 +447,7 @@ void ImageGrid<Scalar>::radius(const Vec2<Scalar>& q_uv, Scalar sq_radius,
   // Pad the radius so that rounding of sqrt and of q -+ r cannot exclude a cell that holds a
   // point with sq_dist <= sq_radius; the per-point test below is exact.
   const Scalar r =
-      std::sqrt(sq_radius) * (1 + 8 * kEps) + margin_ + 8 * kEps * (std::abs(qu) + std::abs(qv));
+      std::sqrt(sq_radius) * (1 + 8 * eps) + margin_ + 8 * eps * (std::abs(qu) + std::abs(qv));
   const std::ptrdiff_t x_lo = col_of(qu - r), x_hi = col_of(qu + r);
   const std::ptrdiff_t y_lo = row_of(qv - r), y_hi = row_of(qv + r);
   for (std::ptrdiff_t y = y_lo; y <= y_hi; ++y) {
