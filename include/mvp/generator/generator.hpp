@@ -61,9 +61,11 @@ struct GeneratorConfig {
   bool snap_to_pixels = false;
 };
 
-// Index: the PixelIndex built over each frustum (ImageGrid unless the generator says otherwise).
-template <class Scalar, PixelIndex<Scalar> Index = ImageGrid<Scalar>>
-struct GeneratorWorkspace {
+namespace detail {
+
+// What a GeneratorWorkspace holds: the generator's scratch, reused from sweep to sweep.
+template <class Scalar, class Index>
+struct GeneratorBuffers {
   std::vector<ProjectionBuffer<Scalar>> projections;  // one per camera
   std::vector<std::uint32_t> detection_order;  // detection indices grouped by camera (stable)
   std::vector<std::size_t> camera_offsets;     // cameras + 1
@@ -84,6 +86,30 @@ struct GeneratorWorkspace {
   std::vector<std::int32_t> paint_best;  // per slot, best detection (highest-score merge)
   std::vector<PointIndex> paint_points;  // per slot, the input point
 };
+
+struct GeneratorWorkspaceAccess;
+
+}  // namespace detail
+
+// The scratch of VirtualPointGenerator::generate, owned by the caller and reused across sweeps
+// (one per thread). Opaque, like VoxelWorkspace: its buffers are the generator's business and
+// may change with it. Index: the PixelIndex built over each frustum (ImageGrid unless the
+// generator says otherwise).
+template <class Scalar, PixelIndex<Scalar> Index = ImageGrid<Scalar>>
+class GeneratorWorkspace {
+ private:
+  friend struct detail::GeneratorWorkspaceAccess;
+  detail::GeneratorBuffers<Scalar, Index> b_;
+};
+
+namespace detail {
+struct GeneratorWorkspaceAccess {
+  template <class Scalar, class Index>
+  static GeneratorBuffers<Scalar, Index>& of(GeneratorWorkspace<Scalar, Index>& ws) {
+    return ws.b_;
+  }
+};
+}  // namespace detail
 
 template <CameraModel Model, class Sampler, class Completion, FrustumPolicy Frustum = AllMasks,
           PixelConvention Convention = StandardPixels,
@@ -112,8 +138,9 @@ class VirtualPointGenerator {
   // samples under one seed (pass the sweep's index), or repeat a sweep exactly. Throws
   // mvp::Error for invalid detections (validate_detections), before any output is written.
   void generate(const PointCloudView& cloud, std::span<const CameraType> cameras,
-                std::span<const Detection> detections, Workspace& ws, GeneratorOutput<Scalar>& out,
-                std::uint64_t sweep = 0) const {
+                std::span<const Detection> detections, Workspace& workspace,
+                GeneratorOutput<Scalar>& out, std::uint64_t sweep = 0) const {
+    Buffers& ws = detail::GeneratorWorkspaceAccess::of(workspace);
     const int num_classes = config_.num_classes;
     validate_detections(
         detections, cameras.size(), [&](std::size_t c) { return cameras[c].size; }, num_classes);
@@ -177,6 +204,8 @@ class VirtualPointGenerator {
   }
 
  private:
+  using Buffers = detail::GeneratorBuffers<Scalar, Index>;
+
   // Frustum memberships of one camera: CSR over the camera's local detections (list order),
   // projection indices ascending (= ascending point index) inside each. The projections are
   // bucketed into 32 x 32 pixel cells first (counting sort), so that each mask visits only the
@@ -185,7 +214,7 @@ class VirtualPointGenerator {
   // projection joins the first mask that contains it.
   static void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
                              std::span<const Detection> detections,
-                             std::span<const std::uint32_t> order, Workspace& ws) {
+                             std::span<const std::uint32_t> order, Buffers& ws) {
     constexpr int shift = 5;  // 32-pixel cells
     const int cols = (size.width + (1 << shift) - 1) >> shift;
     const int rows = (size.height + (1 << shift) - 1) >> shift;
@@ -233,7 +262,7 @@ class VirtualPointGenerator {
   }
 
   void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
-             std::span<const std::uint32_t> order, Workspace& ws, std::size_t K1) const {
+             std::span<const std::uint32_t> order, Buffers& ws, std::size_t K1) const {
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::uint32_t det = order[k];
       const Detection& d = detections[det];
@@ -260,7 +289,7 @@ class VirtualPointGenerator {
     }
   }
 
-  void finish_painting(std::size_t n, std::span<const Detection> detections, Workspace& ws,
+  void finish_painting(std::size_t n, std::span<const Detection> detections, Buffers& ws,
                        GeneratorOutput<Scalar>& out, std::size_t K1) const {
     // Scanning the slot array yields ascending indices without a sort; it is reset on the way.
     out.painted_features.reserve(ws.paint_points.size() * K1);
@@ -287,7 +316,7 @@ class VirtualPointGenerator {
   void generate_camera(std::size_t c, const CameraType& camera,
                        const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
                        std::span<const std::uint32_t> order, Scalar centre, std::uint64_t sweep,
-                       Workspace& ws, GeneratorOutput<Scalar>& out) const {
+                       Buffers& ws, GeneratorOutput<Scalar>& out) const {
     const Rigid3<Scalar> lidar_from_cam = camera.cam_from_lidar.inverse();
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::uint32_t det = order[k];
