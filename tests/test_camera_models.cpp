@@ -1,6 +1,6 @@
-// Camera models: round trips over every model (one templated body), distortion values against
-// the published formulas written out by hand, domain limits (fold radius, theta_max) and
-// parameter validation.
+// Camera models: round trips over every case of every model of mvp::CameraModels (one templated
+// body each, float and double), distortion values against the published formulas written out
+// by hand, domain limits (fold radius, theta_max) and parameter validation.
 #include <doctest/doctest.h>
 
 #include <array>
@@ -14,8 +14,10 @@
 #include <vector>
 
 #include "mvp/camera/fisheye.hpp"
+#include "mvp/camera/models.hpp"
 #include "mvp/camera/opencv.hpp"
 #include "mvp/camera/pinhole.hpp"
+#include "support/list_cases.hpp"
 
 // Every member of every model compiles for both precisions.
 template class mvp::Pinhole<float>;
@@ -172,13 +174,29 @@ constexpr std::array<double, 9> depths = {0.5, 1, 2, 5, 10, 20, 35, 50, 100};
 
 }  // namespace
 
-#define MVP_MODEL_CASES                                                                 \
-  PinholeCase<float>, PinholeCase<double>, OpenCv4Case<float>, OpenCv4Case<double>,     \
-      OpenCv5Case<float>, OpenCv5Case<double>, OpenCv8Case<float>, OpenCv8Case<double>, \
-      FisheyeCase<float>, FisheyeCase<double>, FisheyeWideCase<float>, FisheyeWideCase<double>
+// The cases of each model of the list mvp::CameraModels<S> (camera/models.hpp). The primary
+// template is undefined: a model added to the list without cases here is a compile error
+// naming it, and the templated tests below run over every case of every listed model.
+template <class Model>
+struct CasesFor;
+template <class S>
+struct CasesFor<mvp::Pinhole<S>> {
+  using type = mvp::TypeList<PinholeCase<S>>;
+};
+template <class S>
+struct CasesFor<mvp::OpenCvRadTan<S>> {
+  using type = mvp::TypeList<OpenCv4Case<S>, OpenCv5Case<S>, OpenCv8Case<S>>;
+};
+template <class S>
+struct CasesFor<mvp::Fisheye<S>> {
+  using type = mvp::TypeList<FisheyeCase<S>, FisheyeWideCase<S>>;
+};
+using ModelCases =
+    mvp::test::ListCases<CasesFor, mvp::CameraModels<float>, mvp::CameraModels<double>>;
+static_assert(std::tuple_size_v<ModelCases> >= 2 * mvp::CameraModels<float>::size);
 
-TEST_CASE_TEMPLATE("project(unproject(uv, d)) == uv over the whole image and 0.5..100 m", Case,
-                   MVP_MODEL_CASES) {
+TEST_CASE_TEMPLATE_DEFINE("project(unproject(uv, d)) == uv over the whole image and 0.5..100 m",
+                          Case, round_trip_pixels) {
   using S = typename Case::Scalar;
   using Vec2 = mvp::Vec2<S>;
   const auto model = Case::make();
@@ -211,9 +229,10 @@ TEST_CASE_TEMPLATE("project(unproject(uv, d)) == uv over the whole image and 0.5
   CHECK(behind == expected_behind_count);
   if (Case::sees_behind) CHECK(behind > 0);
 }
+TEST_CASE_TEMPLATE_APPLY(round_trip_pixels, ModelCases);
 
-TEST_CASE_TEMPLATE("unproject(project(p), p.z) == p for points at 0.5..100 m", Case,
-                   MVP_MODEL_CASES) {
+TEST_CASE_TEMPLATE_DEFINE("unproject(project(p), p.z) == p for points at 0.5..100 m", Case,
+                          round_trip_points) {
   using S = typename Case::Scalar;
   using Vec3 = mvp::Vec3<S>;
   const auto model = Case::make();
@@ -248,9 +267,10 @@ TEST_CASE_TEMPLATE("unproject(project(p), p.z) == p for points at 0.5..100 m", C
     CHECK((behind > 0) == Case::sees_behind);
   }
 }
+TEST_CASE_TEMPLATE_APPLY(round_trip_points, ModelCases);
 
-TEST_CASE_TEMPLATE("every model rejects non-finite input and (perspective ones) z <= 0", Case,
-                   MVP_MODEL_CASES) {
+TEST_CASE_TEMPLATE_DEFINE("every model rejects non-finite input and (perspective ones) z <= 0",
+                          Case, rejects_bad_input) {
   using S = typename Case::Scalar;
   using Vec2 = mvp::Vec2<S>;
   using Vec3 = mvp::Vec3<S>;
@@ -268,8 +288,9 @@ TEST_CASE_TEMPLATE("every model rejects non-finite input and (perspective ones) 
   CHECK_FALSE(model.unproject(centre, S(0)).has_value());
   CHECK_FALSE(model.unproject(centre, S(-1)).has_value());  // the centre ray is always in front
 }
+TEST_CASE_TEMPLATE_APPLY(rejects_bad_input, ModelCases);
 
-TEST_CASE_TEMPLATE("cast<>() keeps every parameter", Case, MVP_MODEL_CASES) {
+TEST_CASE_TEMPLATE_DEFINE("cast<>() keeps every parameter", Case, cast_keeps_parameters) {
   using S = typename Case::Scalar;
   using Other = std::conditional_t<std::is_same_v<S, float>, double, float>;
   const auto model = Case::make();
@@ -296,6 +317,7 @@ TEST_CASE_TEMPLATE("cast<>() keeps every parameter", Case, MVP_MODEL_CASES) {
   if constexpr (std::is_same_v<typename Case::Model, mvp::OpenCvRadTan<S>>)
     CHECK(back.num_coeffs() == model.num_coeffs());
 }
+TEST_CASE_TEMPLATE_APPLY(cast_keeps_parameters, ModelCases);
 
 // ---------------------------------------------------------------------------------------------
 // Published formulas, written out term by term in double (OpenCV's camera-calibration docs for

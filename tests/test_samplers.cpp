@@ -2,7 +2,8 @@
 // from full-image bitmaps: counts, distinctness, containment, padding, the pixel-centre offset,
 // determinism per seed, exact outputs against an independent Python implementation, uniformity
 // (chi-square), evenness of stratified sampling against uniform sampling, GivenSamples
-// grouping and validation, and the MaskSampler concept.
+// grouping and validation, and the MaskSampler concept. The properties every sampler shares run
+// over every sampler of the list mvp::MaskSamplers (sampling/samplers.hpp), float and double.
 //
 // Exact expected samples were produced once by /usr/bin/python3 running the pure-Python
 // reference in docs/SAMPLING.md ("Reproducing samples in Python") on the same masks, built there
@@ -23,26 +24,15 @@
 
 #include "mvp/sampling/given.hpp"
 #include "mvp/sampling/sampler.hpp"
-#include "mvp/sampling/stratified.hpp"
-#include "mvp/sampling/uniform.hpp"
+#include "mvp/sampling/samplers.hpp"
+#include "support/list_cases.hpp"
 
-// Every member of the class templates compiles for both scalars, and so do the sampler members.
+// Every member of the class templates compiles for both scalars; the listed samplers' members
+// are instantiated for both by the list-wide tests below.
 template struct mvp::GivenSamples<float>;
 template struct mvp::GivenSamples<double>;
 template struct mvp::GivenSampler<float>;
 template struct mvp::GivenSampler<double>;
-template void mvp::UniformSampler::sample<float>(const mvp::InstanceMask&, std::size_t, float,
-                                                 mvp::SplitMix64&, mvp::SamplerScratch&,
-                                                 std::vector<mvp::Vec2<float>>&) const;
-template void mvp::UniformSampler::sample<double>(const mvp::InstanceMask&, std::size_t, double,
-                                                  mvp::SplitMix64&, mvp::SamplerScratch&,
-                                                  std::vector<mvp::Vec2<double>>&) const;
-template void mvp::StratifiedSampler::sample<float>(const mvp::InstanceMask&, std::size_t, float,
-                                                    mvp::SplitMix64&, mvp::SamplerScratch&,
-                                                    std::vector<mvp::Vec2<float>>&) const;
-template void mvp::StratifiedSampler::sample<double>(const mvp::InstanceMask&, std::size_t, double,
-                                                     mvp::SplitMix64&, mvp::SamplerScratch&,
-                                                     std::vector<mvp::Vec2<double>>&) const;
 
 namespace {
 
@@ -61,10 +51,7 @@ struct NoName {
 struct NoSample {
   static constexpr std::string_view name = "no-sample";
 };
-static_assert(mvp::MaskSampler<mvp::UniformSampler, float>);
-static_assert(mvp::MaskSampler<mvp::UniformSampler, double>);
-static_assert(mvp::MaskSampler<mvp::StratifiedSampler, float>);
-static_assert(mvp::MaskSampler<mvp::StratifiedSampler, double>);
+// (The listed samplers are checked against the concept in sampling/samplers.hpp.)
 static_assert(mvp::MaskSampler<mvp::GivenSampler<float>, float>);
 static_assert(mvp::MaskSampler<mvp::GivenSampler<double>, double>);
 static_assert(!mvp::MaskSampler<mvp::GivenSampler<float>, double>);  // wrong output type
@@ -325,15 +312,116 @@ const MaskCase& find_case(const std::vector<MaskCase>& cases, const std::string&
   return cases.front();
 }
 
+// What the list-wide tests must know of each sampler of mvp::MaskSamplers that its type does
+// not say. The primary template is undefined: a sampler added to the list without an entry
+// here is a compile error naming it.
+template <class Sampler>
+struct SamplerFacts;
+template <>
+struct SamplerFacts<mvp::UniformSampler> {
+  static constexpr std::string_view type_name = "UniformSampler";  // as its errors name it
+  static constexpr bool row_major_when_small = false;  // n <= count: a random permutation
+};
+template <>
+struct SamplerFacts<mvp::StratifiedSampler> {
+  static constexpr std::string_view type_name = "StratifiedSampler";
+  static constexpr bool row_major_when_small = true;  // n <= count: no draw, row-major
+};
+
+template <class Sampler>
+using SamplerCases = mvp::test::BothScalars<Sampler>;
+using ListedSamplers = mvp::test::ListCases<SamplerCases, mvp::MaskSamplers>;
+static_assert(std::tuple_size_v<ListedSamplers> == 2 * mvp::MaskSamplers::size);
+
 }  // namespace
 
-// ---- UniformSampler --------------------------------------------------------------------------
+// ---- Every listed sampler --------------------------------------------------------------------
 
-TEST_CASE_TEMPLATE("UniformSampler: counts, distinct pixels inside the mask, padding, centre",
-                   Scalar, float, double) {
-  // n <= count: all n pixels once in any order, then (pad) copies of the first sample.
-  check_counts_and_padding<mvp::UniformSampler, Scalar>({1, 2, 3, 5, 50, 137}, false);
+TEST_CASE_TEMPLATE_DEFINE(
+    "every listed sampler: counts, distinct pixels inside the mask, "
+    "padding, centre",
+    C, counts_and_padding) {
+  using Sampler = typename C::Type;
+  check_counts_and_padding<Sampler, typename C::Scalar>(
+      {1, 2, 3, 5, 12, 50, 137}, SamplerFacts<Sampler>::row_major_when_small);
 }
+TEST_CASE_TEMPLATE_APPLY(counts_and_padding, ListedSamplers);
+
+TEST_CASE_TEMPLATE_DEFINE(
+    "every listed sampler: same seed identical, another seed or "
+    "detection different, float equal to double",
+    C, determinism) {
+  using Sampler = typename C::Type;
+  using Scalar = typename C::Scalar;
+  using Other = std::conditional_t<std::is_same_v<Scalar, float>, double, float>;
+  for (const MaskCase& c : all_cases()) {
+    if (c.pixels.size() < 100) continue;
+    CAPTURE(c.name);
+    const auto sampler = mvp::make_sampler<Sampler>({.count = 10, .pad = false});
+    for (std::uint64_t seed = 0; seed < 5; ++seed) {
+      const auto a = draw<Sampler, Scalar>(sampler, c, SplitMix64::stream(seed, 4));
+      CHECK(a == draw<Sampler, Scalar>(sampler, c, SplitMix64::stream(seed, 4)));
+      // The scalar changes the coordinates' type, not the pixels.
+      CHECK(a == draw<Sampler, Other>(sampler, c, SplitMix64::stream(seed, 4)));
+      // Another seed or another detection: another ordered sample. Uniform: equal with
+      // probability below 100^-10; stratified: ten strata of >= 10 pixels, all ten coincide
+      // with probability <= 10^-10.
+      CHECK(a != draw<Sampler, Scalar>(sampler, c, SplitMix64::stream(seed + 1, 4)));
+      CHECK(a != draw<Sampler, Scalar>(sampler, c, SplitMix64::stream(seed, 5)));
+    }
+  }
+}
+TEST_CASE_TEMPLATE_APPLY(determinism, ListedSamplers);
+
+TEST_CASE_TEMPLATE_DEFINE("every listed sampler: count <= 0 is an mvp::Error naming count", C,
+                          bad_count) {
+  using Sampler = typename C::Type;
+  for (int count : {0, -1, -50}) {
+    CAPTURE(count);
+    for (bool pad : {false, true}) {
+      const std::string e = error_of([&] { (void)mvp::make_sampler<Sampler>({count, pad}); });
+      CHECK(has(e, std::string(SamplerFacts<Sampler>::type_name)));
+      CHECK(has(e, "count = " + std::to_string(count)));
+    }
+  }
+  CHECK(error_of([] { (void)mvp::make_sampler<Sampler>({1, false}); }).empty());
+}
+TEST_CASE_TEMPLATE_APPLY(bad_count, ListedSamplers);
+
+TEST_CASE_TEMPLATE_DEFINE("every listed sampler reuses its scratch: no allocation once warm", C,
+                          reuse) {
+  using Sampler = typename C::Type;
+  using Scalar = typename C::Scalar;
+  const auto cases = all_cases();
+  for (const mvp::SamplerOptions options :
+       {mvp::SamplerOptions{50, false}, mvp::SamplerOptions{50, true},
+        mvp::SamplerOptions{137, false}, mvp::SamplerOptions{20, true}}) {
+    CAPTURE(options.count);
+    CAPTURE(options.pad);
+    const auto sampler = mvp::make_sampler<Sampler>(options);
+    mvp::SamplerScratch scratch;
+    std::vector<mvp::Vec2<Scalar>> out;
+    out.reserve(256);
+    auto pass = [&](std::uint64_t seed) {
+      for (std::size_t d = 0; d < cases.size(); ++d) {
+        out.clear();
+        SplitMix64 rng = SplitMix64::stream(seed, d);
+        sampler.sample(cases[d].mask, d, Scalar(0.5), rng, scratch, out);
+      }
+    };
+    pass(1);  // warm-up over every mask
+    const auto* indices = scratch.indices.data();
+    const auto* table = scratch.table.data();
+    const auto* samples = out.data();
+    for (std::uint64_t seed = 2; seed < 6; ++seed) pass(seed);
+    CHECK(scratch.indices.data() == indices);
+    CHECK(scratch.table.data() == table);
+    CHECK(out.data() == samples);
+  }
+}
+TEST_CASE_TEMPLATE_APPLY(reuse, ListedSamplers);
+
+// ---- UniformSampler --------------------------------------------------------------------------
 
 TEST_CASE_TEMPLATE("UniformSampler: exact samples of an independent Python implementation", Scalar,
                    float, double) {
@@ -365,25 +453,6 @@ TEST_CASE_TEMPLATE("UniformSampler: exact samples of an independent Python imple
                                          {22, 21}, {23, 11}, {16, 14}, {31, 28}};
     CHECK(draw<mvp::UniformSampler, Scalar>(mvp::UniformSampler(12), golden_ellipse,
                                             SplitMix64::stream(7, 0)) == expected);
-  }
-}
-
-TEST_CASE("UniformSampler: same seed gives identical samples, another seed others") {
-  for (const MaskCase& c : all_cases()) {
-    if (c.pixels.size() < 30) continue;
-    CAPTURE(c.name);
-    const mvp::UniformSampler sampler(10);
-    for (std::uint64_t seed = 0; seed < 5; ++seed) {
-      const auto a = draw<mvp::UniformSampler, double>(sampler, c, SplitMix64::stream(seed, 4));
-      const auto b = draw<mvp::UniformSampler, double>(sampler, c, SplitMix64::stream(seed, 4));
-      const auto f = draw<mvp::UniformSampler, float>(sampler, c, SplitMix64::stream(seed, 4));
-      CHECK(a == b);
-      CHECK(a == f);  // the scalar changes the coordinates' type, not the pixels
-      // Another seed or another detection: a different ordered sample (equal with probability
-      // below 30^-10).
-      CHECK(a != draw<mvp::UniformSampler, double>(sampler, c, SplitMix64::stream(seed + 1, 4)));
-      CHECK(a != draw<mvp::UniformSampler, double>(sampler, c, SplitMix64::stream(seed, 5)));
-    }
   }
 }
 
@@ -457,17 +526,7 @@ TEST_CASE("UniformSampler: masks with n <= count come in uniformly random order"
   CHECK(chi_square_equal(counts) < 49.728);  // chi2(23) quantile 0.999
 }
 
-TEST_CASE("UniformSampler and StratifiedSampler: count <= 0 is an mvp::Error naming count") {
-  for (int count : {0, -1, -50}) {
-    CAPTURE(count);
-    const std::string u = error_of([&] { mvp::UniformSampler s(count); });
-    const std::string s = error_of([&] { mvp::StratifiedSampler st(count, true); });
-    CHECK(has(u, "UniformSampler"));
-    CHECK(has(u, "count = " + std::to_string(count)));
-    CHECK(has(s, "StratifiedSampler"));
-    CHECK(has(s, "count = " + std::to_string(count)));
-  }
-  CHECK(error_of([] { mvp::UniformSampler s(1); }).empty());
+TEST_CASE("UniformSampler and StratifiedSampler defaults: tau = 50; uniform pads, stratified not") {
   const mvp::UniformSampler defaults;
   CHECK(defaults.count == 50);  // tau of the paper
   CHECK(defaults.pad);          // like the reference
@@ -476,41 +535,7 @@ TEST_CASE("UniformSampler and StratifiedSampler: count <= 0 is an mvp::Error nam
   CHECK(!stratified_defaults.pad);
 }
 
-TEST_CASE("Samplers reuse their scratch: no allocation once warm") {
-  const auto cases = all_cases();
-  auto run = [&](const auto& sampler) {
-    mvp::SamplerScratch scratch;
-    std::vector<mvp::Vec2<float>> out;
-    out.reserve(256);
-    auto pass = [&](std::uint64_t seed) {
-      for (std::size_t d = 0; d < cases.size(); ++d) {
-        out.clear();
-        SplitMix64 rng = SplitMix64::stream(seed, d);
-        sampler.sample(cases[d].mask, d, 0.5f, rng, scratch, out);
-      }
-    };
-    pass(1);  // warm-up over every mask
-    const auto* indices = scratch.indices.data();
-    const auto* table = scratch.table.data();
-    const auto* samples = out.data();
-    for (std::uint64_t seed = 2; seed < 6; ++seed) pass(seed);
-    CHECK(scratch.indices.data() == indices);
-    CHECK(scratch.table.data() == table);
-    CHECK(out.data() == samples);
-  };
-  run(mvp::UniformSampler(50));
-  run(mvp::UniformSampler(137, false));
-  run(mvp::StratifiedSampler(50));
-  run(mvp::StratifiedSampler(20, true));
-}
-
 // ---- StratifiedSampler -----------------------------------------------------------------------
-
-TEST_CASE_TEMPLATE("StratifiedSampler: count distinct pixels inside the mask; n <= count; pad",
-                   Scalar, float, double) {
-  // n <= count: every pixel in row-major order (no draw), then (pad) copies of the first pixel.
-  check_counts_and_padding<mvp::StratifiedSampler, Scalar>({1, 2, 3, 5, 12, 50, 137}, true);
-}
 
 TEST_CASE_TEMPLATE("StratifiedSampler: exact samples of an independent Python implementation",
                    Scalar, float, double) {
@@ -536,21 +561,6 @@ TEST_CASE_TEMPLATE("StratifiedSampler: exact samples of an independent Python im
                                          {6, 4}, {7, 5}, {9, 4}, {3, 6}, {9, 6}};
     CHECK(draw<mvp::StratifiedSampler, Scalar>(mvp::StratifiedSampler(10), find("golden rectangle"),
                                                SplitMix64(1)) == expected);
-  }
-}
-
-TEST_CASE("StratifiedSampler: same seed identical, other seed different") {
-  for (const MaskCase& c : all_cases()) {
-    if (c.pixels.size() < 100) continue;
-    CAPTURE(c.name);
-    const mvp::StratifiedSampler sampler(10);
-    for (std::uint64_t seed = 0; seed < 5; ++seed) {
-      const auto a = draw<mvp::StratifiedSampler, double>(sampler, c, SplitMix64::stream(seed, 1));
-      CHECK(a == draw<mvp::StratifiedSampler, double>(sampler, c, SplitMix64::stream(seed, 1)));
-      CHECK(a == draw<mvp::StratifiedSampler, float>(sampler, c, SplitMix64::stream(seed, 1)));
-      // Strata of >= 10 pixels each: all ten coincide with probability <= 10^-10.
-      CHECK(a != draw<mvp::StratifiedSampler, double>(sampler, c, SplitMix64::stream(seed + 1, 1)));
-    }
   }
 }
 
