@@ -3,6 +3,7 @@
 // holds; a rig of AnyModel cameras projects, camera by camera, exactly as the concrete models.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <random>
 #include <string>
 #include <vector>
@@ -64,11 +65,30 @@ TEST_CASE("type lists: names in order, choice by name, joined names") {
   CHECK(chosen == "b");
 }
 
+// Names that users type (--depth, --sampler, calib.json "model"): unique, snake_case, and the
+// ones released so far still there, so that adding a policy needs no edit here.
+template <class List>
+void check_names(std::initializer_list<std::string_view> released) {
+  const auto names = mvp::type_names<List>();
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    CAPTURE(names[i]);
+    CHECK(!names[i].empty());
+    CHECK(names[i].find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") == names[i].npos);
+    for (std::size_t j = 0; j < i; ++j) CHECK(names[j] != names[i]);
+  }
+  for (const std::string_view name : released) {
+    CAPTURE(name);
+    CHECK(std::find(names.begin(), names.end(), name) != names.end());
+  }
+}
+
 TEST_CASE("the policy lists name the tool's choices") {
-  CHECK(mvp::joined_names<mvp::DepthStrategies>() ==
-        "nearest, knn_idw, bilinear, foreground, foreground_bilinear");
-  CHECK(mvp::joined_names<mvp::MaskSamplers>() == "uniform, stratified");
-  CHECK(mvp::joined_names<mvp::CameraModels<float>>() == "pinhole, opencv, fisheye");
+  check_names<mvp::DepthStrategies>(
+      {"nearest", "knn_idw", "bilinear", "foreground", "foreground_bilinear"});
+  check_names<mvp::MaskSamplers>({"uniform", "stratified"});
+  check_names<mvp::CameraModels<float>>({"pinhole", "opencv", "fisheye"});
+  CHECK(mvp::type_names<mvp::CameraModels<double>>() ==
+        mvp::type_names<mvp::CameraModels<float>>());
   // Foreground's name is built from its inner strategy's.
   static_assert(mvp::Foreground<mvp::KnnInverseDistance>::name == "foreground_knn_idw");
   // Shared options reach every strategy that has them, through wrappers too.

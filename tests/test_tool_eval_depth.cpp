@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "app/image_io.hpp"
+#include "mvp/completion/strategies.hpp"
 #include "support/files.hpp"
 #include "support/run_tool.hpp"
 
@@ -87,7 +88,7 @@ TEST_CASE("eval-depth: on a fronto-parallel plane every strategy is exact") {
   CHECK(in_view > n * 8 / 10);
   CHECK(in_view <= n);
   CHECK(hp["hidden_points"] == std::lround(0.8 * double(in_view)));
-  REQUIRE(hp["strategies"].size() == 5);
+  REQUIRE(hp["strategies"].size() == mvp::DepthStrategies::size);  // the default set: all
   for (const auto& s : hp["strategies"]) {
     CAPTURE(s["strategy"].get<std::string>());
     CHECK(s["objects"] == 1);
