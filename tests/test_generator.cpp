@@ -33,6 +33,7 @@ template class mvp::VirtualPointGenerator<mvp::Pinhole<double>, mvp::UniformSamp
 namespace {
 
 using mvp::test::rect_mask;
+using mvp::test::same_output;
 
 mvp::Detection detection(int camera, int class_id, float score, mvp::InstanceMask mask) {
   mvp::Detection d;
@@ -61,19 +62,6 @@ mvp::GeneratorOutput<Scalar> run(const Gen& gen, const mvp::test::PlaneScene& sc
   gen.generate(mvp::PointCloudView::interleaved(cloud.data(), cloud.size() / 4, 4),
                std::span(&cam, 1), dets, ws, out);
   return out;
-}
-
-template <class Scalar>
-bool same_output(const mvp::GeneratorOutput<Scalar>& a, const mvp::GeneratorOutput<Scalar>& b) {
-  if (a.virtual_points.size() != b.virtual_points.size()) return false;
-  for (std::size_t i = 0; i < a.virtual_points.size(); ++i) {
-    const auto &p = a.virtual_points[i], &q = b.virtual_points[i];
-    if (p.p_lidar != q.p_lidar || p.uv != q.uv || p.source != q.source ||
-        p.detection != q.detection || p.camera != q.camera)
-      return false;
-  }
-  return a.virtual_features == b.virtual_features && a.painted_index == b.painted_index &&
-         a.painted_features == b.painted_features;
 }
 
 }  // namespace

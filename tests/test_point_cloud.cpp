@@ -99,6 +99,13 @@ TEST_CASE("PointCloudView addresses every layout") {
     check_fields(mvp::PointCloudView::interleaved(d.data(), 1, 3), 1, 3);
     check_fields(mvp::PointCloudView(), 0, 3);
     check_fields(mvp::PointCloudView::interleaved(nullptr, 0, 4), 0, 4);
+    // Empty Eigen matrices: a column-major N x F one with N = 0 has column stride 0.
+    check_fields(mvp::PointCloudView::from_rows(Eigen::MatrixX3f(0, 3)), 0, 3);
+    check_fields(mvp::PointCloudView::from_rows(Eigen::MatrixXf(0, 5)), 0, 5);
+    check_fields(mvp::PointCloudView::from_cols(
+                     Eigen::Matrix<float, 4, Eigen::Dynamic, Eigen::RowMajor>(4, 0)),
+                 0, 4);
+    CHECK_THROWS_AS(mvp::PointCloudView::from_rows(Eigen::MatrixXf(0, 2)), mvp::Error);
   }
 }
 

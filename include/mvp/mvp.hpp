@@ -1,8 +1,9 @@
 #pragma once
-// Umbrella header: the whole header-only library except io/ (which needs nlohmann_json) and
-// sim/ (the synthetic scene).
+// Umbrella header: the whole header-only library except io/ (which needs nlohmann_json), sim/
+// (the synthetic scene) and adaptors/pcl.hpp (which needs PCL).
 #include "mvp/version.hpp"
 
+#include "mvp/core/cloud_adaptor.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/mask.hpp"
@@ -26,6 +27,7 @@
 
 #include "mvp/index/image_grid.hpp"
 #include "mvp/index/neighbor.hpp"
+#include "mvp/index/pixel_index.hpp"
 #include "mvp/index/voxel_grid.hpp"
 
 #include "mvp/sampling/given.hpp"
@@ -52,3 +54,5 @@
 #include "mvp/pooling/hard.hpp"
 #include "mvp/pooling/mean.hpp"
 #include "mvp/pooling/split.hpp"
+
+#include "mvp/adaptors/eigen.hpp"

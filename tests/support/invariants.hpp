@@ -1,6 +1,6 @@
 #pragma once
-// Invariants every generator output must satisfy, checked against the inputs by brute force.
-// Shared by the synthetic and the real-frame generator tests.
+// Invariants every generator output must satisfy, checked against the inputs by brute force,
+// and the equality of two outputs. Shared by the generator tests.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -94,6 +94,20 @@ void check_invariants(const PointCloudView& cloud, std::span<const Camera<Model>
       CHECK(per_det[d] == std::size_t(opt.padded_count));
     if (members[d].empty()) CHECK(per_det[d] == 0);
   }
+}
+
+// The same virtual points (position, pixel, source, detection, camera), features and painting.
+template <class Scalar>
+bool same_output(const GeneratorOutput<Scalar>& a, const GeneratorOutput<Scalar>& b) {
+  if (a.virtual_points.size() != b.virtual_points.size()) return false;
+  for (std::size_t i = 0; i < a.virtual_points.size(); ++i) {
+    const auto &p = a.virtual_points[i], &q = b.virtual_points[i];
+    if (p.p_lidar != q.p_lidar || p.uv != q.uv || p.source != q.source ||
+        p.detection != q.detection || p.camera != q.camera)
+      return false;
+  }
+  return a.virtual_features == b.virtual_features && a.painted_index == b.painted_index &&
+         a.painted_features == b.painted_features;
 }
 
 }  // namespace mvp::test

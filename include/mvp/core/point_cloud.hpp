@@ -49,9 +49,7 @@ class PointCloudView {
   static PointCloudView from_rows(const Eigen::DenseBase<Derived>& m) {
     static_assert(std::is_same_v<typename Derived::Scalar, float>, "point clouds are float32");
     const auto& d = m.derived();
-    return PointCloudView(
-        d.data(), static_cast<std::size_t>(d.rows()), static_cast<std::size_t>(d.cols()),
-        static_cast<std::size_t>(d.rowStride()), static_cast<std::size_t>(d.colStride()));
+    return strided(d.data(), d.rows(), d.cols(), d.rowStride(), d.colStride());
   }
 
   // Any Eigen float matrix or map with one point per column (F x N), e.g. Matrix3Xf.
@@ -59,9 +57,7 @@ class PointCloudView {
   static PointCloudView from_cols(const Eigen::DenseBase<Derived>& m) {
     static_assert(std::is_same_v<typename Derived::Scalar, float>, "point clouds are float32");
     const auto& d = m.derived();
-    return PointCloudView(
-        d.data(), static_cast<std::size_t>(d.cols()), static_cast<std::size_t>(d.rows()),
-        static_cast<std::size_t>(d.colStride()), static_cast<std::size_t>(d.rowStride()));
+    return strided(d.data(), d.cols(), d.rows(), d.colStride(), d.rowStride());
   }
 
   std::size_t size() const { return num_points_; }
@@ -80,6 +76,17 @@ class PointCloudView {
   }
 
  private:
+  // An Eigen matrix's view. With no points an Eigen stride can be 0 (a column-major N x F
+  // matrix with N = 0 has column stride 0), which means nothing then: the view is empty.
+  static PointCloudView strided(const float* data, Eigen::Index points, Eigen::Index fields,
+                                Eigen::Index point_stride, Eigen::Index field_stride) {
+    const auto f = static_cast<std::size_t>(fields);
+    if (points == 0) return PointCloudView(nullptr, 0, f, f, 1);
+    return PointCloudView(data, static_cast<std::size_t>(points), f,
+                          static_cast<std::size_t>(point_stride),
+                          static_cast<std::size_t>(field_stride));
+  }
+
   const float* data_ = nullptr;
   std::size_t num_points_ = 0;
   std::size_t num_fields_ = 3;
