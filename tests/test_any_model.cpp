@@ -1,9 +1,11 @@
 // The policy lists (core/type_list.hpp) and AnyModel (camera/any_model.hpp): names come from the
 // lists in order and choose by name; AnyModel projects and unprojects exactly as the model it
-// holds; a rig of AnyModel cameras projects, camera by camera, exactly as the concrete models.
+// holds; a rig of AnyModel cameras projects, and generates, camera by camera, exactly as the
+// concrete models do over that camera alone.
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -12,8 +14,10 @@
 #include "mvp/camera/projection.hpp"
 #include "mvp/completion/strategies.hpp"
 #include "mvp/core/type_list.hpp"
+#include "mvp/generator/generator.hpp"
 #include "mvp/sampling/samplers.hpp"
 #include "support/files.hpp"
+#include "support/synthetic.hpp"
 
 template class mvp::AnyModel<float>;
 template class mvp::AnyModel<double>;
@@ -169,5 +173,99 @@ TEST_CASE_TEMPLATE("a mixed rig projects camera by camera exactly as the concret
         CHECK(single[0][i].depth == mixed[c][i].depth);
       }
     });
+  }
+}
+
+TEST_CASE_TEMPLATE(
+    "a mixed rig generates, camera by camera, exactly what a single-model "
+    "generator gives over that camera alone",
+    S, float, double) {
+  // A cloud around the rig and two overlapping masks per camera.
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<float> xy(-30, 30), z(-2, 4);
+  std::vector<float> pts;
+  for (int i = 0; i < 40000; ++i) pts.insert(pts.end(), {xy(rng), xy(rng), z(rng), 0.5f});
+  const auto cloud = mvp::PointCloudView::interleaved(pts.data(), pts.size() / 4, 4);
+  const auto rig = mixed_rig<S>();
+  std::vector<mvp::Detection> detections;
+  for (int c = 0; c < int(rig.size()); ++c) {
+    const mvp::ImageSize size = rig[std::size_t(c)].size;
+    detections.push_back(
+        {c, c, 0.9f - 0.1f * float(c), mvp::test::rect_mask(size, 60, 50, 330, 300)});
+    detections.push_back({c, 5 + c, 0.5f, mvp::test::rect_mask(size, 250, 180, 600, 460)});
+  }
+  const mvp::GeneratorConfig config{.seed = 11, .paint_merge = mvp::PaintMerge::max};
+  const mvp::UniformSampler sampler(25);
+  const mvp::VirtualPointGenerator<mvp::AnyModel<S>, mvp::UniformSampler, mvp::ForegroundNearest>
+      mixed_generator(sampler, {}, config);
+  mvp::GeneratorWorkspace<S> ws;
+  mvp::GeneratorOutput<S> mixed;
+  mixed_generator.generate(cloud, rig, detections, ws, mixed);
+
+  // Per painted point, the max over the single-camera runs of their features (the max merge).
+  const std::size_t K1 = mixed.feature_size();
+  std::map<mvp::PointIndex, std::vector<float>> painted;
+  std::size_t compared = 0;
+  for (std::size_t c = 0; c < rig.size(); ++c) {
+    CAPTURE(c);
+    rig[c].model.visit([&](const auto& model) {
+      using M = std::decay_t<decltype(model)>;
+      const std::vector<mvp::Camera<M>> one{{model, rig[c].cam_from_lidar, rig[c].size}};
+      // Detection d draws from stream(seed, d): the single run keeps every detection at its
+      // index; those of the other cameras become empty masks (no points, no samples).
+      std::vector<mvp::Detection> own = detections;
+      for (mvp::Detection& d : own) {
+        if (d.camera != int(c)) d.mask = mvp::MaskBuilder(rig[c].size).build();
+        d.camera = 0;
+      }
+      const mvp::VirtualPointGenerator<M, mvp::UniformSampler, mvp::ForegroundNearest> single(
+          sampler, {}, config);
+      mvp::GeneratorWorkspace<S> single_ws;
+      mvp::GeneratorOutput<S> o;
+      single.generate(cloud, one, own, single_ws, o);
+
+      std::vector<mvp::VirtualPoint<S>> from_mixed;
+      for (const auto& vp : mixed.virtual_points)
+        if (vp.camera == int(c)) from_mixed.push_back(vp);
+      REQUIRE(from_mixed.size() == o.virtual_points.size());
+      CHECK(o.virtual_points.size() > 40);  // both masks of every camera make points
+      for (std::size_t i = 0; i < o.virtual_points.size(); ++i) {
+        const auto &a = from_mixed[i], &b = o.virtual_points[i];
+        CHECK(a.p_lidar == b.p_lidar);
+        CHECK(a.uv == b.uv);
+        CHECK(a.depth == b.depth);
+        CHECK(a.pixel_distance == b.pixel_distance);
+        CHECK(a.source == b.source);
+        CHECK(a.detection == b.detection);
+        CHECK(b.camera == 0);
+      }
+      compared += o.virtual_points.size();
+      CHECK(mixed.camera_stats[c].in_image == o.camera_stats[0].in_image);
+      CHECK(mixed.camera_stats[c].rejected_by_model == o.camera_stats[0].rejected_by_model);
+      CHECK(mixed.camera_stats[c].outside_image == o.camera_stats[0].outside_image);
+      for (std::size_t d = 0; d < detections.size(); ++d) {
+        if (detections[d].camera != int(c)) continue;
+        const auto &a = mixed.detection_stats[d], &b = o.detection_stats[d];
+        CHECK(a.frustum_points == b.frustum_points);
+        CHECK(a.frustum_removed == b.frustum_removed);
+        CHECK(a.samples == b.samples);
+        CHECK(a.virtual_points == b.virtual_points);
+        CHECK(a.no_neighbor == b.no_neighbor);
+      }
+      for (std::size_t i = 0; i < o.painted_index.size(); ++i) {
+        auto& f = painted[o.painted_index[i]];
+        f.resize(K1, 0.f);
+        const auto g = o.painted_feature(i);
+        for (std::size_t k = 0; k < K1; ++k) f[k] = std::max(f[k], g[k]);
+      }
+    });
+  }
+  CHECK(compared == mixed.virtual_points.size());
+  REQUIRE(mixed.painted_index.size() == painted.size());
+  std::size_t i = 0;
+  for (const auto& [index, f] : painted) {
+    CHECK(mixed.painted_index[i] == index);
+    const auto g = mixed.painted_feature(i++);
+    CHECK(std::equal(f.begin(), f.end(), g.begin()));
   }
 }
