@@ -5,6 +5,10 @@
 // tau = 50 samples per mask, float, one thread, warm workspace. The counter allocs/sweep counts
 // every operator new during the timed sweeps (it must be 0).
 //
+// BM_<strategy>_any_model runs the same sweep with the same pinhole cameras held as
+// mvp::AnyModel<float> (the variant camera model of mixed rigs): its time over BM_<strategy>'s
+// in the same run is the variant's cost.
+//
 // BM_reference_dense is the reference implementation's algorithm written in C++: the dense
 // distance matrix between every virtual sample and every valid projection of all cameras (what
 // costs the PyTorch code ~1 s and 1.5 GB on a CPU), to compare with in the same run.
@@ -15,10 +19,13 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "app/demo_scene.hpp"
 #include "app/frame.hpp"
+#include "mvp/camera/any_model.hpp"
 #include "mvp/completion/strategies.hpp"
 #include "mvp/core/type_list.hpp"
 #include "mvp/generator/generator.hpp"
@@ -35,7 +42,12 @@ struct Input {
   std::vector<float> cloud;
   std::size_t fields = 0;
   std::vector<mvp::Camera<Model>> cameras;
+  std::vector<mvp::Camera<mvp::AnyModelf>> any_cameras;  // the same cameras, as AnyModel
   std::vector<mvp::Detection> detections;
+  void set_cameras(std::vector<mvp::Camera<Model>> pinholes) {
+    cameras = std::move(pinholes);
+    for (const auto& c : cameras) any_cameras.emplace_back(c.model, c.cam_from_lidar, c.size);
+  }
   mvp::PointCloudView view() const {
     return mvp::PointCloudView::interleaved(cloud.data(), cloud.size() / fields, fields);
   }
@@ -50,7 +62,7 @@ const Input& nuscenes() {
     Input i;
     i.cloud = frame.cloud.data;
     i.fields = frame.cloud.num_fields;
-    i.cameras = mvp::tools::pinhole_cameras<float>(frame.calib);
+    i.set_cameras(mvp::tools::pinhole_cameras<float>(frame.calib));
     i.detections = mvp::tools::load_derived_masks(frame, mvp::ClassList()).detections;
     return i;
   }();
@@ -65,7 +77,7 @@ const Input& synthetic() {
     i.fields = v.num_fields();
     for (std::size_t p = 0; p < v.size(); ++p)
       for (std::size_t f = 0; f < i.fields; ++f) i.cloud.push_back(v.field(p, f));
-    i.cameras = demo.scene.cameras;
+    i.set_cameras(demo.scene.cameras);
     i.detections = demo.detections;
     return i;
   }();
@@ -77,11 +89,18 @@ void run(benchmark::State& state, const Input& in, const Generator& gen) {
   mvp::GeneratorWorkspace<float> ws;
   mvp::GeneratorOutput<float> out;
   const auto cloud = in.view();
-  gen.generate(cloud, in.cameras, in.detections, ws, out);  // warm-up
+  const auto& cameras = [&]() -> const auto& {
+    if constexpr (std::is_same_v<typename Generator::CameraType, mvp::Camera<Model>>)
+      return in.cameras;
+    else
+      return in.any_cameras;
+  }
+  ();
+  gen.generate(cloud, cameras, in.detections, ws, out);  // warm-up
   const std::size_t allocs_before = mvp::test::allocations();
   std::size_t sweeps = 0;
   for (auto _ : state) {
-    gen.generate(cloud, in.cameras, in.detections, ws, out);
+    gen.generate(cloud, cameras, in.detections, ws, out);
     benchmark::DoNotOptimize(out.virtual_points.data());
     ++sweeps;
   }
@@ -93,9 +112,9 @@ void run(benchmark::State& state, const Input& in, const Generator& gen) {
   state.SetItemsProcessed(std::int64_t(sweeps) * std::int64_t(out.totals.samples));
 }
 
-template <class Completion>
+template <class Completion, class M = Model>
 void BM_generate(benchmark::State& state, const Input& (*input)()) {
-  const mvp::VirtualPointGenerator<Model, mvp::UniformSampler, Completion> gen(
+  const mvp::VirtualPointGenerator<M, mvp::UniformSampler, Completion> gen(
       mvp::UniformSampler(50, false), Completion{}, {});
   run(state, input(), gen);
 }
@@ -176,6 +195,13 @@ int main(int argc, char** argv) {
                                    input)
           ->Unit(benchmark::kMicrosecond);
     });
+    // The variant camera model's cost: nearest and the tool's default, foreground.
+    for (const auto& [name, bm] :
+         {std::pair{"BM_nearest_any_model", &BM_generate<mvp::NearestDepth, mvp::AnyModelf>},
+          std::pair{"BM_foreground_any_model",
+                    &BM_generate<mvp::ForegroundNearest, mvp::AnyModelf>}})
+      benchmark::RegisterBenchmark((name + suffix).c_str(), bm, input)
+          ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark(("BM_generate_stratified" + suffix).c_str(),
                                  BM_generate_stratified, input)
         ->Unit(benchmark::kMicrosecond);
