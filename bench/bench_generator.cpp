@@ -30,8 +30,7 @@
 #include "mvp/core/type_list.hpp"
 #include "mvp/generator/generator.hpp"
 #include "mvp/generator/parity.hpp"
-#include "mvp/sampling/stratified.hpp"
-#include "mvp/sampling/uniform.hpp"
+#include "mvp/sampling/samplers.hpp"
 #include "support/allocation_counter.hpp"
 
 namespace {
@@ -123,9 +122,11 @@ void BM_generate_parity(benchmark::State& state, const Input& (*input)()) {
   run(state, input(), mvp::make_parity_generator<Model>(0, 50));
 }
 
-void BM_generate_stratified(benchmark::State& state, const Input& (*input)()) {
-  const mvp::VirtualPointGenerator<Model, mvp::StratifiedSampler, mvp::NearestDepth> gen(
-      mvp::StratifiedSampler(50), {}, {});
+// Nearest with each sampler of the list (50 samples, no padding).
+template <class Sampler>
+void BM_sampler(benchmark::State& state, const Input& (*input)()) {
+  const mvp::VirtualPointGenerator<Model, Sampler, mvp::NearestDepth> gen(
+      mvp::make_sampler<Sampler>({.count = 50, .pad = false}), {}, {});
   run(state, input(), gen);
 }
 
@@ -184,7 +185,8 @@ void BM_reference_dense(benchmark::State& state, const Input& (*input)()) {
 
 }  // namespace
 
-// Every strategy of the list (BM_<name>/<input>), then the sampler, parity and reference runs.
+// Every strategy of the list (BM_<name>/<input>), the variant camera model, every sampler of the
+// list (BM_nearest_sampler_<name>/<input>), then the parity and reference runs.
 int main(int argc, char** argv) {
   using Inputs = std::pair<const char*, const Input& (*)()>;
   for (const auto& [input_name, input] :
@@ -202,9 +204,11 @@ int main(int argc, char** argv) {
                     &BM_generate<mvp::ForegroundNearest, mvp::AnyModelf>}})
       benchmark::RegisterBenchmark((name + suffix).c_str(), bm, input)
           ->Unit(benchmark::kMicrosecond);
-    benchmark::RegisterBenchmark(("BM_generate_stratified" + suffix).c_str(),
-                                 BM_generate_stratified, input)
-        ->Unit(benchmark::kMicrosecond);
+    mvp::for_each_type<mvp::MaskSamplers>([&]<class S>() {
+      benchmark::RegisterBenchmark(("BM_nearest_sampler_" + std::string(S::name) + suffix).c_str(),
+                                   BM_sampler<S>, input)
+          ->Unit(benchmark::kMicrosecond);
+    });
     benchmark::RegisterBenchmark(("BM_generate_parity" + suffix).c_str(), BM_generate_parity, input)
         ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark(("BM_reference_dense" + suffix).c_str(), BM_reference_dense, input)

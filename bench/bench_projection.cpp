@@ -1,5 +1,6 @@
 // Batch projection of one nuScenes-like sweep (34,688 points) into 6 cameras of 1600x900, for
-// every camera model and both precisions, through one templated body. Items are point-camera
+// every camera model of mvp::CameraModels and both precisions, through one templated body
+// (BM_project_sweep/<model>/<scalar>). Items are point-camera
 // projections (N points x 6 cameras per iteration).
 //
 // The sweep and the rig are the real nuScenes frame of data/ when it is present
@@ -9,18 +10,18 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <numbers>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "mvp/camera/camera.hpp"
-#include "mvp/camera/fisheye.hpp"
-#include "mvp/camera/opencv.hpp"
-#include "mvp/camera/pinhole.hpp"
+#include "mvp/camera/models.hpp"
 #include "mvp/camera/projection.hpp"
 #include "mvp/camera/rigid.hpp"
 
@@ -114,19 +115,31 @@ const Sweep& sweep() {
   return s;
 }
 
-// The rig's intrinsics as each model: no distortion, mild radial-tangential (5 coefficients,
-// a typical calibrated automotive lens), and an equidistant fisheye with small k.
+// The distortion each listed model gets on the rig's intrinsics: none, mild radial-tangential
+// (5 coefficients, a typical calibrated automotive lens), an equidistant fisheye with small k.
+// Undefined for a model without an entry: a model added to the list needs one.
+template <class Model>
+struct BenchDistortion;
+template <class S>
+struct BenchDistortion<mvp::Pinhole<S>> {
+  static constexpr std::array<double, 0> coeffs{};
+};
+template <class S>
+struct BenchDistortion<mvp::OpenCvRadTan<S>> {
+  static constexpr std::array<double, 5> coeffs{-0.12, 0.03, 0.0005, -0.0004, 0.002};
+};
+template <class S>
+struct BenchDistortion<mvp::Fisheye<S>> {
+  static constexpr std::array<double, 4> coeffs{-0.01, 0.004, -0.001, 0.0001};
+};
+
+// By the constructor that every listed model has (camera/camera_model.hpp).
 template <class Model>
 Model make_model(const RigCamera& c) {
   using S = typename Model::Scalar;
-  if constexpr (std::is_same_v<Model, mvp::Pinhole<S>>) {
-    return Model(S(c.fx), S(c.fy), S(c.cx), S(c.cy));
-  } else if constexpr (std::is_same_v<Model, mvp::OpenCvRadTan<S>>) {
-    return Model(S(c.fx), S(c.fy), S(c.cx), S(c.cy),
-                 {S(-0.12), S(0.03), S(0.0005), S(-0.0004), S(0.002)});
-  } else {
-    return Model(S(c.fx), S(c.fy), S(c.cx), S(c.cy), {S(-0.01), S(0.004), S(-0.001), S(0.0001)});
-  }
+  std::vector<S> k;
+  for (const double x : BenchDistortion<Model>::coeffs) k.push_back(S(x));
+  return Model(S(c.fx), S(c.fy), S(c.cx), S(c.cy), std::span<const S>(k));
 }
 
 template <class Model, class Convention>
@@ -201,13 +214,26 @@ void BM_baseline_fused_pinhole_float(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_baseline_fused_pinhole_float);
-BENCHMARK_TEMPLATE(BM_project_sweep, mvp::Pinhole<float>, mvp::StandardPixels);
-BENCHMARK_TEMPLATE(BM_project_sweep, mvp::Pinhole<double>, mvp::StandardPixels);
-BENCHMARK_TEMPLATE(BM_project_sweep, mvp::OpenCvRadTan<float>, mvp::StandardPixels);
-BENCHMARK_TEMPLATE(BM_project_sweep, mvp::OpenCvRadTan<double>, mvp::StandardPixels);
-BENCHMARK_TEMPLATE(BM_project_sweep, mvp::Fisheye<float>, mvp::StandardPixels);
-BENCHMARK_TEMPLATE(BM_project_sweep, mvp::Fisheye<double>, mvp::StandardPixels);
-BENCHMARK_TEMPLATE(BM_project_sweep, mvp::Pinhole<float>, mvp::ReferencePixels);
+template <class S>
+void register_models(const char* scalar) {
+  mvp::for_each_type<mvp::CameraModels<S>>([&]<class M>() {
+    benchmark::RegisterBenchmark(
+        ("BM_project_sweep/" + std::string(M::name) + "/" + scalar).c_str(),
+        BM_project_sweep<M, mvp::StandardPixels>);
+  });
+}
 
-BENCHMARK_MAIN();
+// The baseline, every listed model in both precisions (standard pixels), then pinhole float with
+// the reference's pixel rule.
+int main(int argc, char** argv) {
+  benchmark::RegisterBenchmark("BM_baseline_fused_pinhole_float", BM_baseline_fused_pinhole_float);
+  register_models<float>("float");
+  register_models<double>("double");
+  benchmark::RegisterBenchmark("BM_project_sweep/pinhole/float/reference_pixels",
+                               BM_project_sweep<mvp::Pinholef, mvp::ReferencePixels>);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
