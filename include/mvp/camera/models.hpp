@@ -2,7 +2,8 @@
 // The camera models of mvp, listed once (core/type_list.hpp). AnyModel (any_model.hpp), the
 // "model" names that calib.json accepts, the tool's and the Python module's model choice and
 // the tests that run over every model all derive from this list. A new model is its header
-// (meeting CameraModel, with the by-name constructor of camera_model.hpp) plus one entry here.
+// (meeting CameraModel, with the by-name constructor of camera_model.hpp) plus one entry here;
+// the tests and the projection benchmark then ask for its cases (docs/DESIGN.md, "How to add").
 #include <optional>
 #include <span>
 #include <string_view>

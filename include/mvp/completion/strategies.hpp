@@ -2,7 +2,7 @@
 // The depth-completion strategies of mvp, listed once (core/type_list.hpp). The tool's --depth
 // names, help text and error message, `mvp eval-depth`'s default set, the strategy tests and
 // the generator benchmarks all derive from DepthStrategies, in this order. A new strategy is its
-// header plus one entry here (docs/DESIGN.md, "How to add a strategy").
+// header plus one entry here (docs/DESIGN.md, "How to add").
 //
 // make_depth_strategy<C>(options) builds a listed strategy with its default parameters and the
 // run-time options that every strategy shares: a strategy with a `max_pixel_distance` member

@@ -1,6 +1,7 @@
 #pragma once
 // The mask samplers that the tool and the Python module choose by name, listed once
-// (core/type_list.hpp); GivenSampler is not listed, as it needs the caller's samples.
+// (core/type_list.hpp); GivenSampler is not listed, as it needs the caller's samples. A new
+// sampler is its header plus one entry here (docs/DESIGN.md, "How to add").
 // make_sampler<S>(options) builds a listed sampler from the options every sampler shares.
 #include "mvp/core/type_list.hpp"
 #include "mvp/sampling/sampler.hpp"
