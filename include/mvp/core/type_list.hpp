@@ -75,8 +75,8 @@ bool visit_by_name(std::string_view name, F&& f) {
 
 namespace detail {
 
-// A string literal of compile-time parts: join<a, b>::value is a std::string_view of a + b with
-// static storage (for names built from other names, such as Foreground<Inner>::name).
+// A string literal of compile-time parts: JoinedName<a, b>::value is a std::string_view of a + b
+// with static storage (for names built from other names, such as Foreground<Inner>::name).
 template <const std::string_view&... Parts>
 struct JoinedName {
   static constexpr std::size_t length = (Parts.size() + ... + 0);
