@@ -10,6 +10,7 @@
 #include <limits>
 #include <new>
 #include <random>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -164,20 +165,36 @@ struct Mismatches {
   }
 };
 
+// The first k of the sorted hits with sq_dist <= limit: what nearest (k = 1), knn and radius
+// must return.
+template <class S>
+std::span<const mvp::Neighbor<S>> prefix(const std::vector<mvp::Neighbor<S>>& sorted, std::size_t k,
+                                         S limit) {
+  std::size_t n = 0;
+  while (n < sorted.size() && n < k && sorted[n].sq_dist <= limit) ++n;
+  return {sorted.data(), n};
+}
+
+template <class S>
+bool same(std::span<const mvp::Neighbor<S>> expected, const mvp::Neighbor<S>* got, std::size_t n) {
+  return expected.size() == n && std::equal(expected.begin(), expected.end(), got);
+}
+
 // Checks every query kind against the brute-force index (the PixelIndex oracle of
-// support/brute_index.hpp, itself checked by hand below); returns the mismatches.
+// support/brute_index.hpp, itself checked by hand below): its every point sorted by (sq_dist,
+// index) is queried once per query, and each result must be a prefix of it. Returns the
+// mismatches.
 template <class S>
 Mismatches compare(const mvp::ImageGrid<S>& grid, const Points<S>& pts, const Points<S>& queries) {
   constexpr S inf = std::numeric_limits<S>::infinity();
   mvp::test::BruteForceIndex<S> brute;
   brute.build(pts);
   Mismatches bad;
-  std::vector<mvp::Neighbor<S>> out(pts.size() + 16), expected(pts.size() + 16), radius_out,
-      radius_expected, sorted;
+  std::vector<mvp::Neighbor<S>> out(pts.size() + 16), radius_out, sorted;
   const std::size_t n = pts.size();
   const std::size_t ks[] = {1, 2, 3, 4, 8, 16, n, n + 3};
   for (const auto& q : queries) {
-    brute.radius(q, inf, sorted);  // every point, by (sq_dist, index)
+    brute.radius(q, inf, sorted);
     // Distance limits: none, +0 and -0, and the distances of a few ranks (so limits hit ties
     // exactly).
     std::vector<S> limits = {inf, S(0), -S(0), S(2.25)};
@@ -185,18 +202,18 @@ Mismatches compare(const mvp::ImageGrid<S>& grid, const Points<S>& pts, const Po
       if (rank < sorted.size()) limits.push_back(sorted[rank].sq_dist);
 
     for (S limit : limits) {
-      if (grid.nearest(q, limit) != brute.nearest(q, limit))
+      const auto got = grid.nearest(q, limit);
+      if (!(got ? same(prefix(sorted, 1, limit), &*got, 1) : prefix(sorted, 1, limit).empty()))
         bad.add(describe("nearest", q, 1, limit));
       for (std::size_t k : ks) {
-        const std::size_t m = grid.knn(q, k, out, limit), e = brute.knn(q, k, expected, limit);
-        if (m != e || !std::equal(out.begin(), out.begin() + long(m), expected.begin()))
-          bad.add(describe("knn", q, k, limit));
+        const std::size_t m = grid.knn(q, k, out, limit);
+        if (!same(prefix(sorted, k, limit), out.data(), m)) bad.add(describe("knn", q, k, limit));
       }
     }
     for (S sq_radius : {S(0), S(1), S(6.25), S(100), S(2500), inf, limits.back()}) {
       grid.radius(q, sq_radius, radius_out);
-      brute.radius(q, sq_radius, radius_expected);
-      if (radius_out != radius_expected) bad.add(describe("radius", q, 0, sq_radius));
+      if (!same(prefix(sorted, sorted.size(), sq_radius), radius_out.data(), radius_out.size()))
+        bad.add(describe("radius", q, 0, sq_radius));
     }
   }
   return bad;
