@@ -80,15 +80,17 @@ Row run(const mvp::sim::Scene<float>& scene, const std::vector<mvp::Detection>& 
   double object_sum = 0;
   std::size_t object_points = 0;
   for (const auto& vp : out.virtual_points) {
-    const auto c = std::size_t(vp.camera);
-    const float u = float(vp.uv.x()), v = float(vp.uv.y());
-    const float exact = scene.depth_at(c, u, v);
+    // The samplers pick pixel centres, where the scene's rendered images hold the exact depth
+    // and the label (scene.depth_at and label_at cast the same rays).
+    const auto& images = scene.images[std::size_t(vp.camera)];
+    const int x = int(std::floor(vp.uv.x())), y = int(std::floor(vp.uv.y()));
+    const float exact = images.depth(x, y);
     if (!std::isfinite(exact)) continue;
     const double e = std::abs(double(vp.depth) - double(exact));
     errors.push_back(e);
     // A grown mask's extra pixels show the background, where a virtual point at the object's
     // depth (what the detector wants) errs by the gap behind the object.
-    if (scene.label_at(c, u, v) == scene.detection_truth[std::size_t(vp.detection)].object_id + 1)
+    if (images.labels(x, y) == scene.detection_truth[std::size_t(vp.detection)].object_id + 1)
       object_sum += e, ++object_points;
   }
   std::sort(errors.begin(), errors.end());
