@@ -138,8 +138,7 @@ class ImageGrid {
   std::size_t rows() const { return rows_; }
 
   // The nearest point with sq_dist <= max_sq_dist (pixels^2); ties to the lowest index.
-  std::optional<Neighbor<Scalar>> nearest(const Vec2<Scalar>& q_uv,
-                                          Scalar max_sq_dist = inf) const;
+  std::optional<Neighbor<Scalar>> nearest(const Vec2<Scalar>& q_uv, Scalar max_sq_dist = inf) const;
 
   // The min(k, size()) nearest points with sq_dist <= max_sq_dist, written to out[0, n) sorted by
   // (sq_dist, index); returns n. Throws mvp::Error if out.size() < k.
