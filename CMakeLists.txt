@@ -14,6 +14,7 @@ option(MVP_BUILD_TESTS "Build the mvp tests" ${PROJECT_IS_TOP_LEVEL})
 option(MVP_BUILD_BENCHMARKS "Build the mvp benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(MVP_BUILD_EXAMPLES "Build the mvp examples and the mvp tool" ${PROJECT_IS_TOP_LEVEL})
 option(MVP_INSTALL "Generate the install target" ${PROJECT_IS_TOP_LEVEL})
+option(MVP_BUILD_FUZZERS "Build the libFuzzer targets of fuzz/ (Clang only; scripts/fuzz.sh)" OFF)
 
 # The Python module (python/, docs/PYTHON.md), for Debian's /usr/bin/python3 unless
 # Python_EXECUTABLE says otherwise (Debian's numpy, pytest and torch live there). On by default
@@ -90,6 +91,9 @@ if(MVP_BUILD_TESTS)
 endif()
 if(MVP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(MVP_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 if(MVP_INSTALL)

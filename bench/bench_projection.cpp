@@ -12,7 +12,9 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <numbers>
 #include <random>
@@ -212,6 +214,27 @@ void BM_baseline_fused_pinhole_float(benchmark::State& state) {
   state.SetLabel(s.source);
 }
 
+// The floor of any projection: one read of the sweep's x, y, z (their bits XOR-ed, which the
+// compiler may vectorize and reorder, unlike a float sum's dependency chain), no transform, no
+// output. The sweep is warm in the cache, as in the generator's benchmark.
+void BM_floor_read_sweep(benchmark::State& state) {
+  const Sweep& s = sweep();
+  std::vector<std::uint32_t> bits(s.xyzir.size());
+  std::memcpy(bits.data(), s.xyzir.data(), bits.size() * sizeof(float));
+  const std::uint32_t* base = bits.data();
+  for (auto _ : state) {
+    std::uint32_t acc = 0;
+    for (std::size_t i = 0; i < s.num_points; ++i)
+      acc ^= base[5 * i] ^ base[5 * i + 1] ^ base[5 * i + 2];
+    benchmark::DoNotOptimize(acc);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.num_points) *
+                          static_cast<std::int64_t>(s.rig.size()));
+  state.SetBytesProcessed(state.iterations() *
+                          static_cast<std::int64_t>(s.xyzir.size() * sizeof(float)));
+  state.SetLabel(s.source);
+}
+
 }  // namespace
 
 template <class S>
@@ -226,6 +249,7 @@ void register_models(const char* scalar) {
 // The baseline, every listed model in both precisions (standard pixels), then pinhole float with
 // the reference's pixel rule.
 int main(int argc, char** argv) {
+  benchmark::RegisterBenchmark("BM_floor_read_sweep", BM_floor_read_sweep);
   benchmark::RegisterBenchmark("BM_baseline_fused_pinhole_float", BM_baseline_fused_pinhole_float);
   register_models<float>("float");
   register_models<double>("double");

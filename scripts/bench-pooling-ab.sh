@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Compares the voxel pooling of the working tree with that of a git revision, in one process:
 #   bash scripts/bench-pooling-ab.sh REV [Google Benchmark flags...]
+# MVP_AB_VARIANT=projection compares the batch projection instead (bench/ab/projection_variant.cpp,
+# the nuScenes frame of data/), into build/projection-ab.
 # Builds bench/ab/pooling_variant.cpp twice (REV's include/ as namespace mvp_base, the working
 # tree's as mvp_work) into build/pooling-ab/pooling_ab, runs it on CPU 0 (MVP_AB_CPU) with the
 # two versions' repetitions randomly interleaved, and prints per benchmark the median of each
@@ -10,18 +12,19 @@ set -euo pipefail
 rev=${1:?usage: bash scripts/bench-pooling-ab.sh REV [benchmark flags...]}
 shift
 root=$(git -C "$(dirname "$0")" rev-parse --show-toplevel)
-out=$root/build/pooling-ab
-rm -rf "$out/base" "$out"/*.o "$out/pooling_ab" && mkdir -p "$out/base"
+variant=${MVP_AB_VARIANT:-pooling}
+out=$root/build/$variant-ab
+rm -rf "$out/base" "$out"/*.o "$out/${variant}_ab" && mkdir -p "$out/base"
 git -C "$root" archive "$rev" include | tar -x -C "$out/base"
 flags=(-O3 -DNDEBUG -std=gnu++20 -isystem /usr/include/eigen3 -I"$root/bench")
 c++ "${flags[@]}" -Dmvp=mvp_base -DMVP_AB_TAG='"base"' -I"$out/base/include" \
-  -c "$root/bench/ab/pooling_variant.cpp" -o "$out/base.o" &
+  -c "$root/bench/ab/${variant}_variant.cpp" -o "$out/base.o" &
 c++ "${flags[@]}" -Dmvp=mvp_work -DMVP_AB_TAG='"work"' -I"$root/include" \
-  -c "$root/bench/ab/pooling_variant.cpp" -o "$out/work.o" &
+  -c "$root/bench/ab/${variant}_variant.cpp" -o "$out/work.o" &
 wait %1  # separate waits: under set -e, a failed compile on the left of && would not stop us
 wait %2
-c++ "$out/base.o" "$out/work.o" -o "$out/pooling_ab" -lbenchmark_main -lbenchmark -lpthread
-taskset -c "${MVP_AB_CPU:-0}" "$out/pooling_ab" --benchmark_enable_random_interleaving=true \
+c++ "$out/base.o" "$out/work.o" -o "$out/${variant}_ab" -lbenchmark_main -lbenchmark -lpthread
+MVP_DATA_DIR=${MVP_DATA_DIR:-$root/data} taskset -c "${MVP_AB_CPU:-0}" "$out/${variant}_ab" --benchmark_enable_random_interleaving=true \
   --benchmark_repetitions=20 --benchmark_min_time=0.1 --benchmark_report_aggregates_only=true \
   --benchmark_out="$out/result.json" --benchmark_out_format=json "$@" >/dev/null 2>"$out/context.txt"
 grep -E "^Run on|^Load Average" "$out/context.txt" || true

@@ -56,3 +56,12 @@ foreach(_src ${_mvp_test_sources})
     set_tests_properties(${_name} PROPERTIES ENVIRONMENT "MVP_TOOL=$<TARGET_FILE:mvp_cli>")
   endif()
 endforeach()
+
+# The datasets of support/dataset_fixture.hpp as a program, for the dataset benchmark
+# (bench/dataset/run.sh) and for trying `mvp dataset` by hand.
+if(TARGET mvp_tool_lib)
+  add_executable(mvp_dataset_fixture support/make_dataset_fixture.cpp)
+  target_link_libraries(mvp_dataset_fixture PRIVATE mvp_tool_lib mvp::mvp)
+  target_include_directories(mvp_dataset_fixture PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  mvp_target_warnings(mvp_dataset_fixture)
+endif()

@@ -88,7 +88,7 @@ void check_names(std::initializer_list<std::string_view> released) {
 
 TEST_CASE("the policy lists name the tool's choices") {
   check_names<mvp::DepthStrategies>(
-      {"nearest", "knn_idw", "bilinear", "foreground", "foreground_bilinear"});
+      {"nearest", "knn_idw", "bilinear", "foreground", "foreground_bilinear", "object"});
   check_names<mvp::MaskSamplers>({"uniform", "stratified"});
   check_names<mvp::CameraModels<float>>({"pinhole", "opencv", "fisheye"});
   CHECK(mvp::type_names<mvp::CameraModels<double>>() ==

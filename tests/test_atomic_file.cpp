@@ -249,3 +249,36 @@ TEST_CASE("OutputTransaction: all files appear together or not at all") {
     CHECK(entries(dir.path()).empty());
   }
 }
+
+TEST_CASE("WriteMode::atomic_unsynced: still a temporary renamed over the target") {
+  TempDir dir("atomic_unsynced");
+  const fs::path target = dir.path() / "out.txt";
+  put(target, "old");
+  {
+    mvp::io::AtomicFile f(target, mvp::io::WriteMode::atomic_unsynced);
+    f.write("new content");
+    CHECK(f.temp_path() != target);
+    CHECK(slurp(target) == "old");
+    f.finish();
+    CHECK(slurp(target) == "old");  // finished, not yet published
+    f.publish();
+  }
+  CHECK(slurp(target) == "new content");
+  CHECK(entries(dir.path()) == std::vector<std::string>{"out.txt"});
+  {
+    mvp::io::AtomicFile f(target, mvp::io::WriteMode::atomic_unsynced);
+    f.write("abandoned");
+  }
+  CHECK(slurp(target) == "new content");
+  CHECK(entries(dir.path()) == std::vector<std::string>{"out.txt"});
+  // A transaction in this mode publishes its set together, and refuses direct mode.
+  {
+    mvp::io::OutputTransaction tx(mvp::io::WriteMode::atomic_unsynced);
+    tx.write_file(dir.path() / "a", "A");
+    tx.write_file(dir.path() / "b", "B");
+    CHECK(entries(dir.path()).size() == 3);  // out.txt and two temporaries
+    tx.commit();
+  }
+  CHECK(entries(dir.path()) == std::vector<std::string>{"a", "b", "out.txt"});
+  CHECK_THROWS_AS(mvp::io::OutputTransaction(mvp::io::WriteMode::direct), mvp::Error);
+}

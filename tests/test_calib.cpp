@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "mvp/io/calib.hpp"
 #include "support/data.hpp"
 
@@ -285,4 +287,44 @@ TEST_CASE("read_calib_json loads all five real frames") {
     CHECK(cam.ego_from_cam.has_value());
     CHECK(cam.global_from_ego_at_cam.has_value());
   }
+}
+
+TEST_CASE("parse_calib_json: hostile names, paths and sizes are refused on load") {
+  // Camera names become file names (pictures, masks_derived/<name>.png): portable names only.
+  for (const std::string& bad : std::vector<std::string>{
+           "../../escaped", "/abs/name", "", ".", "..", "a/b", "a b", std::string(65, 'x')}) {
+    CAPTURE(bad);
+    std::string text = CalibText{}.text();
+    text.replace(text.find("\"CAM_A\""), 7, nlohmann::json(bad).dump());
+    check_error(text, "cameras: camera name '" + bad + "' is not a valid name");
+  }
+  std::string ok = CalibText{}.text();
+  ok.replace(ok.find("\"CAM_A\""), 7, R"("cam-0.left_")");
+  CHECK(mvp::io::parse_calib_json(ok, "f").cameras[0].name == "cam-0.left_");
+  // File paths stay inside the frame directory.
+  CalibText c;
+  c.file = R"("/dev/zero")";
+  check_error(c.text(), "cameras.CAM_A.file: '/dev/zero' is absolute");
+  c.file = R"("imgs/../../x.jpg")";
+  check_error(c.text(), "cameras.CAM_A.file: 'imgs/../../x.jpg' leaves the frame directory");
+  c.file = R"("")";
+  check_error(c.text(), "cameras.CAM_A.file: empty path");
+  c = CalibText{};
+  c.lidar_file = R"("../lidar.bin")";
+  check_error(c.text(), "lidar.file: '../lidar.bin' leaves the frame directory");
+  c.lidar_file = R"("sweeps/LIDAR_TOP/a+b.bin")";
+  CHECK(mvp::io::parse_calib_json(c.text(), "f").lidar.file == "sweeps/LIDAR_TOP/a+b.bin");
+  // At most max_camera_pixels (2^26) pixels.
+  c = CalibText{};
+  c.width = "32768";
+  c.height = "32768";
+  check_error(c.text(),
+              "cameras.CAM_A: 32768x32768 = 1073741824 pixels exceed the limit of 67108864");
+  c.width = "8192";
+  c.height = "8192";
+  CHECK(mvp::io::parse_calib_json(c.text(), "f").cameras[0].size == mvp::ImageSize{8192, 8192});
+  // A duplicate camera is an error, not a silent replacement.
+  std::string dup = CalibText{}.text();
+  dup.replace(dup.find("\"CAM_B\""), 7, "\"CAM_A\"");
+  check_error(dup, "cameras: duplicate key 'CAM_A'");
 }

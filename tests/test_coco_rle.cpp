@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <utility>
@@ -15,6 +16,7 @@
 
 #include "mvp/core/mask.hpp"
 #include "mvp/io/coco_rle.hpp"
+#include "mvp/io/coco_rle_json.hpp"
 #include "mvp/io/npy.hpp"
 
 namespace fs = std::filesystem;
@@ -201,8 +203,15 @@ TEST_CASE("COCO RLE round trips random masks against a brute-force encoder") {
   mvp::io::CocoRleScratch scratch;  // shared by every call: masks grow and shrink
   for (const unsigned seed : {21u, 22u, 23u}) {
     std::mt19937 rng(seed);
-    for (const mvp::ImageSize size :
-         {mvp::ImageSize{1, 1}, {1, 9}, {9, 1}, {7, 5}, {64, 64}, {65, 130}, {200, 70}}) {
+    for (const mvp::ImageSize size : {mvp::ImageSize{1, 1},
+                                      {1, 9},
+                                      {9, 1},
+                                      {7, 5},
+                                      {64, 64},
+                                      {65, 130},
+                                      {200, 70},
+                                      {129, 191},
+                                      {300, 64}}) {
       for (const double p : {0.0, 0.05, 0.5, 0.97}) {
         CAPTURE(seed);
         CAPTURE(size.width);
@@ -358,4 +367,63 @@ TEST_CASE("COCO RLE strings agree with pycocotools (only where it is installed)"
       "/usr/bin/python3 '" + (dir / "check.py").string() + "' '" + dir.string() + "'";
   CHECK(std::system(cmd.c_str()) == 0);
   fs::remove_all(dir);
+}
+
+TEST_CASE("coco_rle_from_json: the JSON entry, every value range-checked before narrowing") {
+  const auto from = [](const std::string& text) {
+    return mvp::io::coco_rle_from_json(nlohmann::json::parse(text), "d.json[2].segmentation");
+  };
+  const auto error = [&](const std::string& text) {
+    try {
+      (void)from(text);
+    } catch (const mvp::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const CocoRle list = from(R"({"size": [2, 3], "counts": [1, 3, 2]})");
+  CHECK(list.size == mvp::ImageSize{3, 2});
+  CHECK(list.counts == Counts{1, 3, 2});
+  CHECK(from(R"({"size": [2, 3], "counts": ")" + mvp::io::coco_rle_compress(list.counts, "x") +
+             R"("})") == list);
+  const std::string w = "d.json[2].segmentation";
+  CHECK(error(R"({"size": [4294967671, 1242], "counts": [0]})") ==
+        w + ".size[0]: 4294967671 (need an integer in 0..2^31-1)");
+  CHECK(error(R"({"size": [375, -1], "counts": [0]})") ==
+        w + ".size[1]: -1 (need an integer in 0..2^31-1)");
+  CHECK(error(R"({"size": [375, 1.5], "counts": [0]})") ==
+        w + ".size[1]: 1.5 (need an integer in 0..2^31-1)");
+  CHECK(error(R"({"size": [375], "counts": [0]})") == w + ".size: expected [height, width]");
+  CHECK(error(R"({"size": [1, 1]})") == w + ".counts: missing");
+  CHECK(error(R"({"size": [1, 1], "counts": {}})") ==
+        w + ".counts: expected a string or a list of integers");
+  CHECK(error(R"({"size": [1, 1], "counts": [0, "1"]})") ==
+        w + ".counts[1]: \"1\" (need an integer)");
+  CHECK(error(R"({"size": [1, 1], "counts": [18446744073709551615]})") ==
+        w + ".counts[0]: 18446744073709551615 (need an integer)");
+  CHECK(error(R"({"size": [1, 1], "counts": [0, 0, 1]})") ==
+        w + ".counts: 3 counts, more than height * width + 1 = 2");
+  // A long string cannot decode to more counts than the mask could need.
+  CHECK(error(R"({"size": [1, 1], "counts": "000"})") ==
+        w + ".counts: counts string holds more than 2 counts (height * width + 1)");
+  CHECK(error("[1]") == w + ": expected {\"size\": [height, width], \"counts\": ...}");
+}
+
+TEST_CASE("COCO RLE decoding's bit helpers: 64 x 64 transpose and bit ranges, by brute force") {
+  std::mt19937_64 rng(5);
+  for (int round = 0; round < 20; ++round) {
+    std::uint64_t a[64], t[64];
+    for (auto& w : a) w = round == 0 ? 0x8000000000000001ull : rng();
+    std::copy(a, a + 64, t);
+    mvp::io::detail::transpose_64x64(t);
+    for (int r = 0; r < 64; ++r)
+      for (int c = 0; c < 64; ++c) REQUIRE(((t[r] >> c) & 1) == ((a[c] >> r) & 1));
+  }
+  for (std::size_t begin = 0; begin < 200; begin += 7)
+    for (std::size_t end = begin; end <= 200; end += 13) {
+      std::uint64_t w[4] = {0, 0, 0, 0};
+      mvp::io::detail::set_bit_range(w, begin, end);
+      for (std::size_t i = 0; i < 256; ++i)
+        REQUIRE(((w[i / 64] >> (i % 64)) & 1) == (i >= begin && i < end ? 1u : 0u));
+    }
 }

@@ -684,3 +684,48 @@ TEST_CASE("pictures reject inconsistent inputs and bad options") {
   CHECK_NOTHROW(draw_camera_picture(odd.inputs(), 0));
   CHECK_NOTHROW(draw_bev_picture(odd.inputs()));
 }
+
+TEST_CASE("huge cameras: pictures downscaled to the cap, masks sampled exactly at pixel centres") {
+  using namespace mvp::tools;
+  PictureOptions o;
+  o.max_picture_pixels = 4096;
+  CHECK(picture_size({320, 240}, o) == mvp::ImageSize{73, 55});  // f = sqrt(4096 / 76800)
+  CHECK(picture_size({64, 64}, o) == mvp::ImageSize{64, 64});    // at the cap: unchanged
+  CHECK(picture_size({1 << 15, 1}, o) == mvp::ImageSize{4096, 1});
+  CHECK(picture_size({1600, 900}, PictureOptions{}) == mvp::ImageSize{1600, 900});
+
+  // downscale_mask against the brute-force definition, on random masks and sizes.
+  mvp::SplitMix64 rng(5);
+  for (int trial = 0; trial < 200; ++trial) {
+    const mvp::ImageSize from{1 + int(rng.uniform_below(90)), 1 + int(rng.uniform_below(70))};
+    const mvp::ImageSize to{1 + int(rng.uniform_below(std::uint32_t(from.width))),
+                            1 + int(rng.uniform_below(std::uint32_t(from.height)))};
+    std::vector<std::uint8_t> dense(std::size_t(from.width) * std::size_t(from.height));
+    const std::uint32_t density = rng.uniform_below(4);
+    for (auto& v : dense) v = rng.uniform_below(4) < density;
+    const auto mask = mvp::InstanceMask::from_binary(dense.data(), from, std::size_t(from.width));
+    const auto small = downscale_mask(mask, to);
+    CAPTURE(trial);
+    REQUIRE(small.image_size() == to);
+    std::size_t expected = 0;
+    for (int ty = 0; ty < to.height; ++ty)
+      for (int tx = 0; tx < to.width; ++tx) {
+        const int sx = int((2LL * tx + 1) * from.width / (2LL * to.width));
+        const int sy = int((2LL * ty + 1) * from.height / (2LL * to.height));
+        const bool in = mask.contains(sx, sy);
+        expected += in;
+        if (small.contains(tx, ty) != in) FAIL_CHECK("pixel " << tx << ", " << ty);
+      }
+    CHECK(small.num_pixels() == expected);
+  }
+
+  // A picture drawn under the cap has the picture size, deterministically.
+  const Scene scene;
+  const Image8 img = draw_camera_picture(scene.inputs(), 0, o);
+  CHECK(img.width == 73);
+  CHECK(img.height == 55);
+  CHECK(draw_camera_picture(scene.inputs(), 0, o).pixels == img.pixels);
+  o.max_picture_pixels = 100;
+  CHECK_THROWS_WITH_AS(draw_camera_picture(scene.inputs(), 0, o),
+                       doctest::Contains("max_picture_pixels = 100 (need >= 4096)"), mvp::Error);
+}

@@ -12,6 +12,7 @@
 #include "mvp/completion/foreground.hpp"
 #include "mvp/completion/knn_idw.hpp"
 #include "mvp/completion/nearest.hpp"
+#include "mvp/completion/object.hpp"
 #include "mvp/generator/generator.hpp"
 #include "mvp/generator/parity.hpp"
 #include "mvp/sampling/stratified.hpp"
@@ -29,6 +30,8 @@ template class mvp::VirtualPointGenerator<mvp::Pinhole<float>, mvp::UniformSampl
                                           mvp::ReferencePixels>;
 template class mvp::VirtualPointGenerator<mvp::Pinhole<double>, mvp::UniformSampler,
                                           mvp::ForegroundNearest>;
+template class mvp::VirtualPointGenerator<mvp::Pinhole<float>, mvp::UniformSampler,
+                                          mvp::ObjectNearest, mvp::FirstOwner>;
 
 namespace {
 
@@ -334,6 +337,8 @@ TEST_CASE_TEMPLATE("a warm generator allocates nothing; threads with their own w
                                         mvp::KnnInverseDistance>());
   check_warm(mvp::VirtualPointGenerator<mvp::Pinhole<Scalar>, mvp::UniformSampler,
                                         mvp::ForegroundNearest>());
+  check_warm(
+      mvp::VirtualPointGenerator<mvp::Pinhole<Scalar>, mvp::UniformSampler, mvp::ObjectNearest>());
   check_warm(mvp::make_parity_generator<mvp::Pinhole<Scalar>>(7));
 
   const mvp::VirtualPointGenerator<mvp::Pinhole<Scalar>, mvp::UniformSampler, mvp::NearestDepth>

@@ -160,6 +160,47 @@ TEST_CASE("InstanceMask::from_binary matches the bitmap on random masks") {
   }
 }
 
+TEST_CASE("InstanceMask::inset is the capped cross distance to the nearest non-mask pixel") {
+  // Oracle, from the definition: the smallest d >= 1 with a pixel d steps away along the row or
+  // the column that is inside the image and not in the mask, capped; 0 outside the mask.
+  auto oracle = [](const Bitmap& b, int x, int y, int cap) {
+    if (!b.at(x, y)) return 0;
+    auto outside = [&](int px, int py) {
+      return px >= 0 && py >= 0 && px < b.size.width && py < b.size.height && !b.at(px, py);
+    };
+    for (int d = 1; d < cap; ++d)
+      if (outside(x - d, y) || outside(x + d, y) || outside(x, y - d) || outside(x, y + d))
+        return d;
+    return cap;
+  };
+  std::mt19937 rng(9);
+  for (const mvp::ImageSize size : {mvp::ImageSize{1, 1}, {9, 1}, {30, 20}, {65, 40}}) {
+    for (const double p : {0.3, 0.8, 0.98, 1.0}) {
+      const Bitmap b = random_bitmap(size, p, rng);
+      const auto mask = mask_of(b);
+      for (const int cap : {1, 4, 8})
+        for (int y = 0; y < size.height; ++y)
+          for (int x = 0; x < size.width; ++x) {
+            CAPTURE(x);
+            CAPTURE(y);
+            CAPTURE(cap);
+            CHECK(mask.inset(x, y, cap) == oracle(b, x, y, cap));
+          }
+      CHECK(mask.inset(-1, 0, 4) == 0);
+      CHECK(mask.inset(size.width, 0, 4) == 0);
+    }
+  }
+  // A full-image mask: the image edge is not a border, every pixel is at the cap.
+  const Bitmap full{{6, 5}, std::vector<std::uint8_t>(30, 1)};
+  CHECK(mask_of(full).inset(0, 0, 8) == 8);
+  // A 7 x 7 square in a larger image: 1 on its rim, 4 in its centre.
+  Bitmap sq{{20, 20}, std::vector<std::uint8_t>(400, 0)};
+  for (int y = 5; y < 12; ++y)
+    for (int x = 5; x < 12; ++x) sq.bits[std::size_t(y * 20 + x)] = 1;
+  CHECK(mask_of(sq).inset(5, 8, 8) == 1);
+  CHECK(mask_of(sq).inset(8, 8, 8) == 4);
+}
+
 TEST_CASE("InstanceMask::from_binary honours the stride and any non-zero element type") {
   std::mt19937 rng(5);
   const mvp::ImageSize size{37, 21};

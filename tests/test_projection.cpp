@@ -231,6 +231,27 @@ TEST_CASE_TEMPLATE("project_points equals a per-point loop on random clouds with
   }
 }
 
+// project_points works on blocks of 8 lanes inside stretches of 256 points (PointBlock): every
+// length around those sizes, bad points included, must equal the per-point oracle bit for bit,
+// and the lanes past the sweep's end must never be kept.
+TEST_CASE_TEMPLATE("project_points equals a per-point loop for every length around its blocks", Rig,
+                   MVP_RIGS) {
+  using S = typename Rig::Model::Scalar;
+  const auto cams = make_rig<Rig>();
+  const auto all = random_cloud(31, 1100);
+  std::vector<mvp::ProjectionBuffer<S>> bufs;
+  std::size_t kept = 0;
+  for (const std::size_t n :
+       {1u, 2u, 7u, 8u, 9u, 15u, 17u, 255u, 256u, 257u, 263u, 511u, 513u, 1033u, 1100u}) {
+    CAPTURE(n);
+    const std::vector<Xyz> pts(all.begin(), all.begin() + static_cast<long>(n));
+    check_against_oracle<mvp::StandardPixels>(pts, cams, bufs);
+    check_against_oracle<mvp::ReferencePixels>(pts, cams, bufs);
+    for (const auto& b : bufs) kept += b.size();
+  }
+  CHECK(kept > 1000);  // the comparison had projections to compare
+}
+
 TEST_CASE_TEMPLATE("project_points with a pinhole matches u = fx X / Z + cx computed in double", S,
                    float, double) {
   const auto cams = make_rig<PinholeRig<S>>();
@@ -385,7 +406,9 @@ TEST_CASE_TEMPLATE("project_points reads every PointCloudView layout alike", Rig
       {"row-major block", mvp::PointCloudView::from_rows(row_major.leftCols<3>())},
       {"Matrix3Xf", mvp::PointCloudView::from_cols(cols)},
   };
-  for (const auto& [name, view] : views) {
+  for (const auto& entry : views) {  // no structured binding: CAPTURE's lambda (Clang 14)
+    const std::string& name = entry.first;
+    const mvp::PointCloudView& view = entry.second;
     CAPTURE(name);
     REQUIRE(view.size() == pts.size());
     for (std::size_t i = 0; i < pts.size(); i += 97) {

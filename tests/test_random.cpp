@@ -270,3 +270,13 @@ TEST_CASE("SplitMix64::stream: specified, reproducible, distinct per (seed, a, b
     CHECK(bits / 2000 < 32.5);
   }
 }
+
+TEST_CASE("sweep_id: FNV-1a 64, the published test vectors and a nuScenes token") {
+  // Vectors of the FNV reference test suite (Noll), and the Python formula of random.hpp.
+  static_assert(mvp::sweep_id("") == 0xcbf29ce484222325ull);
+  CHECK(mvp::sweep_id("a") == 0xaf63dc4c8601ec8cull);
+  CHECK(mvp::sweep_id("foobar") == 0x85944171f73967e8ull);
+  CHECK(mvp::sweep_id("ca9a282c9e77460f8360f564131a8af5") == 0x95c6ea6e1b0d5c82ull);
+  CHECK(mvp::sweep_id("000008") == 0xe3097e9efd2367a5ull);
+  CHECK(mvp::sweep_id("000008") != mvp::sweep_id("000009"));
+}

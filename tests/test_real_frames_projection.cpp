@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
@@ -52,21 +53,32 @@ double angle_between(const mvp::Mat3d& a, const mvp::Mat3d& b) {
   return Eigen::AngleAxisd(Eigen::Quaterniond(a.transpose() * b).normalized()).angle();
 }
 
+// A real frame's sweep and its cameras as pinholes of precision S.
+template <class S>
+struct PinholeFrame {
+  mvp::io::FrameCalib calib;
+  mvp::io::LidarCloud lidar;
+  std::vector<mvp::Camera<mvp::Pinhole<S>>> cams;
+  explicit PinholeFrame(const std::filesystem::path& frame)
+      : calib(mvp::io::read_calib_json((frame / "calib.json").string())),
+        lidar(mvp::io::read_lidar_bin((frame / calib.lidar.file).string(), calib.lidar.num_fields,
+                                      calib.lidar.num_points)) {
+    for (const auto& c : calib.cameras)
+      cams.emplace_back(mvp::Pinhole<S>::from_K(c.K.cast<S>()), c.cam_from_lidar.cast<S>(), c.size);
+  }
+};
+
 }  // namespace
 
 TEST_CASE_TEMPLATE("every camera of every real frame sees the README's points", S, float, double) {
   std::size_t checked = 0;
   for (const auto& frame : mvp::test::all_frames()) {
     CAPTURE(frame.string());
-    const auto calib = mvp::io::read_calib_json((frame / "calib.json").string());
-    const auto lidar = mvp::io::read_lidar_bin((frame / calib.lidar.file).string(),
-                                               calib.lidar.num_fields, calib.lidar.num_points);
-    std::vector<mvp::Camera<mvp::Pinhole<S>>> cams;
+    const PinholeFrame<S> f(frame);
+    const auto& [calib, lidar, cams] = f;
     std::vector<std::string> keys;
-    for (const auto& c : calib.cameras) {
-      cams.emplace_back(mvp::Pinhole<S>::from_K(c.K.cast<S>()), c.cam_from_lidar.cast<S>(), c.size);
+    for (const auto& c : calib.cameras)
       keys.push_back(calib.dataset == "kitti" ? frame.filename().string() + "/" + c.name : c.name);
-    }
     std::vector<mvp::ProjectionBuffer<S>> bufs;
     CHECK(mvp::project_points<mvp::StandardPixels>(lidar.view(), cams, bufs) == 0);
     for (std::size_t c = 0; c < cams.size(); ++c) {
@@ -84,6 +96,49 @@ TEST_CASE_TEMPLATE("every camera of every real frame sees the README's points", 
     }
   }
   CHECK(checked == readme_table().size());
+}
+
+// The batch projection (8 lanes per block, core/lanes.hpp) against the scalar path written per
+// point, Rigid3 * p and Pinhole::project, on every camera of every real frame: the same points,
+// the same bits.
+TEST_CASE_TEMPLATE("project_points equals the per-point scalar path on every real frame", S, float,
+                   double) {
+  std::size_t compared = 0;
+  for (const auto& frame : mvp::test::all_frames()) {
+    CAPTURE(frame.string());
+    const PinholeFrame<S> f(frame);
+    const auto& cams = f.cams;
+    std::vector<mvp::ProjectionBuffer<S>> bufs;
+    const auto view = f.lidar.view();
+    REQUIRE(mvp::project_points<mvp::ReferencePixels>(view, cams, bufs) == 0);
+    for (std::size_t c = 0; c < cams.size(); ++c) {
+      CAPTURE(c);
+      std::size_t k = 0, rejected = 0;
+      for (std::size_t i = 0; i < view.size(); ++i) {
+        const mvp::Vec3f p = view.xyz(i);
+        const mvp::Vec3<S> p_cam =
+            cams[c].cam_from_lidar * mvp::Vec3<S>(S(p.x()), S(p.y()), S(p.z()));
+        const auto uv = cams[c].model.project(p_cam);
+        if (!uv) {
+          ++rejected;
+          continue;
+        }
+        if (!mvp::in_image<mvp::ReferencePixels>(uv->x(), uv->y(), cams[c].size)) continue;
+        REQUIRE(k < bufs[c].size());
+        REQUIRE(bufs[c][k].index == static_cast<mvp::PointIndex>(i));
+        REQUIRE(bufs[c][k].u == uv->x());
+        REQUIRE(bufs[c][k].v == uv->y());
+        REQUIRE(bufs[c][k].depth == p_cam.z());
+        ++k;
+      }
+      CHECK(bufs[c].size() == k);
+      CHECK(bufs[c].stats().rejected_by_model == rejected);
+      compared += k;
+    }
+  }
+  // The README's 98,515 in-image points of 4 KITTI frames and 6 nuScenes cameras, less the
+  // ones in row or column 0 that the reference pixel rule drops.
+  CHECK(compared > 98000);
 }
 
 TEST_CASE("nuScenes: the motion-compensated chain reproduces the stored T_cam_from_lidar") {

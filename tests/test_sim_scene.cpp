@@ -270,6 +270,14 @@ TEST_CASE_TEMPLATE("SceneConfig rejects bad fields, naming them", S, float, doub
     c.detection.mask_dilation_px = -2;
     CHECK(error_of<S>(c).find("mask_dilation_px = -2") != std::string::npos);
   }
+  SUBCASE("erosion") {
+    c.detection.mask_erosion_px = 65;
+    CHECK(error_of<S>(c).find("mask_erosion_px = 65") != std::string::npos);
+  }
+  SUBCASE("shift") {
+    c.detection.mask_shift_px = {3, -70};
+    CHECK(error_of<S>(c).find("mask_shift_px = (3, -70)") != std::string::npos);
+  }
   SUBCASE("class id of a given layout") {
     mvp::sim::Layout<double> layout;
     layout.objects.push_back({OrientedBox<double>{Vec3d(10, 0, 1), 1, 1, 2, 0}, 10, false});
@@ -811,6 +819,101 @@ TEST_CASE("dilate_mask equals a brute-force square dilation, clipped to the imag
     }
   }
   CHECK_THROWS_AS((void)mvp::sim::dilate_mask(mvp::InstanceMask{}, -1), mvp::Error);
+}
+
+namespace {
+
+// A few random rectangles on a 40 x 30 bitmap, some touching the image border.
+std::vector<std::uint8_t> random_rectangles(mvp::SplitMix64& rng) {
+  std::vector<std::uint8_t> bits(40 * 30, 0);
+  for (int r = 0; r < 3; ++r) {
+    const int x0 = static_cast<int>(rng.uniform_below(40)),
+              y0 = static_cast<int>(rng.uniform_below(30));
+    const int w = 1 + static_cast<int>(rng.uniform_below(14)),
+              h = 1 + static_cast<int>(rng.uniform_below(12));
+    for (int y = y0; y < std::min(30, y0 + h); ++y)
+      for (int x = x0; x < std::min(40, x0 + w); ++x)
+        bits[static_cast<std::size_t>(y * 40 + x)] = 1;
+  }
+  return bits;
+}
+
+}  // namespace
+
+TEST_CASE("erode_mask equals a brute-force square erosion; beyond the image counts as mask") {
+  const mvp::ImageSize size{40, 30};
+  mvp::SplitMix64 rng(6);
+  for (int trial = 0; trial < 30; ++trial) {
+    const std::vector<std::uint8_t> bits = random_rectangles(rng);
+    const auto in = [&](int x, int y) {
+      if (x < 0 || y < 0 || x >= 40 || y >= 30) return true;  // OpenCV's default border
+      return bits[static_cast<std::size_t>(y * 40 + x)] != 0;
+    };
+    const auto mask = mvp::InstanceMask::from_binary(bits.data(), size, 40);
+    for (const int radius : {0, 1, 2, 4}) {
+      const auto eroded = mvp::sim::erode_mask(mask, radius);
+      for (int y = 0; y < 30; ++y)
+        for (int x = 0; x < 40; ++x) {
+          bool want = in(x, y);
+          for (int dy = -radius; dy <= radius; ++dy)
+            for (int dx = -radius; dx <= radius; ++dx) want = want && in(x + dx, y + dy);
+          CAPTURE(trial);
+          CAPTURE(radius);
+          CHECK(eroded.contains(x, y) == want);
+        }
+    }
+  }
+  CHECK_THROWS_AS((void)mvp::sim::erode_mask(mvp::InstanceMask{}, -1), mvp::Error);
+}
+
+TEST_CASE("shift_mask moves every pixel by the offset and clips to the image") {
+  const mvp::ImageSize size{40, 30};
+  mvp::SplitMix64 rng(8);
+  for (int trial = 0; trial < 20; ++trial) {
+    const std::vector<std::uint8_t> bits = random_rectangles(rng);
+    const auto mask = mvp::InstanceMask::from_binary(bits.data(), size, 40);
+    for (const mvp::sim::PixelShift shift :
+         {mvp::sim::PixelShift{0, 0}, {3, 0}, {0, -2}, {-5, 4}, {45, 0}}) {
+      const auto moved = mvp::sim::shift_mask(mask, shift);
+      for (int y = 0; y < 30; ++y)
+        for (int x = 0; x < 40; ++x) {
+          const int xs = x - shift.dx, ys = y - shift.dy;
+          const bool want = xs >= 0 && ys >= 0 && xs < 40 && ys < 30 &&
+                            bits[static_cast<std::size_t>(ys * 40 + xs)] != 0;
+          CHECK(moved.contains(x, y) == want);
+        }
+    }
+  }
+}
+
+TEST_CASE("detections: erosion and shift apply after dilation, in that order") {
+  auto config = config_of(2, {400, 225});
+  config.detection.min_mask_pixels = 8;
+  const auto exact = mvp::sim::make_scene<double>(config);
+  config.detection.mask_dilation_px = 2;
+  config.detection.mask_erosion_px = 1;
+  config.detection.mask_shift_px = {3, -1};
+  const auto changed = mvp::sim::make_scene<double>(config);
+  // Every mask is exactly the composition; objects whose mask vanishes are not detected.
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < exact.detections.size(); ++i) {
+    const auto want = mvp::sim::shift_mask(
+        mvp::sim::erode_mask(mvp::sim::dilate_mask(exact.detections[i].mask, 2), 1), {3, -1});
+    if (want.empty()) continue;
+    REQUIRE(j < changed.detections.size());
+    CHECK(changed.detection_truth[j].object_id == exact.detection_truth[i].object_id);
+    CHECK(changed.detections[j].mask == want);
+    ++j;
+  }
+  CHECK(j == changed.detections.size());
+  CHECK(j > 10);
+  // Erosion alone can remove thin masks entirely; those objects are not detected.
+  config.detection.mask_dilation_px = 0;
+  config.detection.mask_shift_px = {};
+  config.detection.mask_erosion_px = 3;
+  const auto eroded = mvp::sim::make_scene<double>(config);
+  CHECK(eroded.detections.size() < exact.detections.size());
+  for (const auto& d : eroded.detections) CHECK(!d.mask.empty());
 }
 
 TEST_CASE("detections: mask_dilation_px grows every mask by exactly that dilation") {

@@ -8,7 +8,7 @@
 
 #include "app/frame.hpp"
 #include "app/image_io.hpp"
-#include "mvp/completion/foreground.hpp"
+#include "mvp/completion/object.hpp"
 #include "mvp/generator/generator.hpp"
 #include "mvp/generator/layout.hpp"
 #include "mvp/generator/parity.hpp"
@@ -19,6 +19,8 @@
 #include "support/run_tool.hpp"
 
 namespace fs = std::filesystem;
+using mvp::test::copy_frame;
+using mvp::test::files_in;
 using mvp::test::run_tool;
 using mvp::test::TempDir;
 
@@ -38,23 +40,6 @@ void check_with_numpy(const fs::path& out, int k, std::size_t fields, std::size_
   CHECK_MESSAGE(std::system(cmd.c_str()) == 0, cmd);
 }
 
-std::vector<std::string> files_in(const fs::path& dir) {
-  std::vector<std::string> names;
-  if (!fs::exists(dir)) return names;
-  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
-
-// A writable copy of a frame directory.
-fs::path copy_frame(const fs::path& from, const fs::path& to) {
-  fs::copy(from, to, fs::copy_options::recursive);
-  for (const auto& e : fs::recursive_directory_iterator(to))
-    fs::permissions(e.path(), fs::perms::owner_write, fs::perm_options::add);
-  fs::permissions(to, fs::perms::owner_write, fs::perm_options::add);
-  return to;
-}
-
 }  // namespace
 
 TEST_CASE("mvp generate on the nuScenes frame agrees with the library called directly") {
@@ -64,9 +49,10 @@ TEST_CASE("mvp generate on the nuScenes frame agrees with the library called dir
                            out.string(), "--seed", "5"});
   INFO(r.output);
   REQUIRE(r.status == 0);
-  CHECK(files_in(out) == std::vector<std::string>{"painted_index.npy", "painted_points.npy",
-                                                  "summary.json", "virtual_meta.npy",
-                                                  "virtual_points.npy"});
+  CHECK(files_in(out) == std::vector<std::string>{".mvp-output-set", "painted_index.npy",
+                                                  "painted_points.npy", "summary.json",
+                                                  "virtual_meta.npy", "virtual_points.npy"});
+  CHECK(files_in(tmp.path()) == std::vector<std::string>{"out"});  // nothing beside it
   const auto v = mvp::io::read_npy<float>(out / "virtual_points.npy");
   const auto meta = mvp::io::read_npy<std::int32_t>(out / "virtual_meta.npy");
   const auto p = mvp::io::read_npy<float>(out / "painted_points.npy");
@@ -82,8 +68,8 @@ TEST_CASE("mvp generate on the nuScenes frame agrees with the library called dir
   const auto cams = mvp::tools::pinhole_cameras<float>(frame.calib);
   mvp::GeneratorConfig config;
   config.seed = 5;
-  const mvp::VirtualPointGenerator<mvp::Pinholef, mvp::UniformSampler, mvp::ForegroundNearest> gen(
-      mvp::UniformSampler(50, false), mvp::ForegroundNearest(), config);
+  const mvp::VirtualPointGenerator<mvp::Pinholef, mvp::UniformSampler, mvp::ObjectNearest> gen(
+      mvp::UniformSampler(50, false), mvp::ObjectNearest(), config);
   mvp::GeneratorWorkspace<float> ws;
   mvp::GeneratorOutput<float> lib;
   gen.generate(frame.cloud.view(), cams, set.detections, ws, lib);
@@ -104,7 +90,10 @@ TEST_CASE("mvp generate on the nuScenes frame agrees with the library called dir
 
   const auto summary = nlohmann::json::parse(mvp::test::slurp(out / "summary.json"));
   CHECK(summary["parameters"]["seed"] == 5);
-  CHECK(summary["parameters"]["depth"] == "foreground");  // the default
+  CHECK(summary["parameters"]["depth"] == "object");  // the default
+  CHECK(summary["parameters"]["mask_border_px"].is_null());
+  CHECK(summary["totals"]["frustum_hidden"] == lib.totals.frustum_hidden);
+  CHECK(lib.totals.frustum_hidden > 0);
   CHECK(summary["totals"]["virtual_points"] == lib.virtual_points.size());
   CHECK(summary["cameras"].size() == 6);
   CHECK(summary["cameras"][0]["name"] == "CAM_FRONT");
@@ -154,8 +143,8 @@ TEST_CASE("mvp demo writes outputs and pictures") {
     CHECK_MESSAGE(std::find(names.begin(), names.end(), f) != names.end(), f);
   const auto summary = nlohmann::json::parse(mvp::test::slurp(out / "summary.json"));
   CHECK(summary["totals"]["virtual_points"].get<int>() > 2000);
-  // The default strategy (foreground) on exact masks: measured MAE 0.25 m.
-  CHECK(summary["exact_depth_error"]["mae_m"].get<double>() < 0.5);
+  // The default strategy (object) on exact masks: measured MAE 0.05 m (foreground: 0.25 m).
+  CHECK(summary["exact_depth_error"]["mae_m"].get<double>() < 0.15);
   check_with_numpy(out, 10, 5, summary["totals"]["input_points"].get<std::size_t>(), 6);
 }
 
@@ -185,10 +174,41 @@ TEST_CASE("--samples places the virtual points at the given pixels") {
   }
 }
 
+TEST_CASE("--mask-border reaches the object strategy and is recorded; bad values are named") {
+  const TempDir tmp("tool_border");
+  // On the demo's exact masks a border of 0 keeps the thin masks that the default band drops.
+  auto demo = [&](const std::vector<std::string>& extra) {
+    const fs::path out = tmp / ("demo" + std::to_string(extra.size()));
+    std::vector<std::string> args{"demo", "--out", out.string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = run_tool(args);
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    return nlohmann::json::parse(mvp::test::slurp(out / "summary.json"));
+  };
+  const auto def = demo({}), zero = demo({"--mask-border", "0"});
+  CHECK(def["parameters"]["depth"] == "object");
+  CHECK(def["parameters"]["mask_border_px"].is_null());
+  CHECK(zero["parameters"]["mask_border_px"] == 0);
+  CHECK(zero["totals"]["empty_frustums"].get<int>() < def["totals"]["empty_frustums"].get<int>());
+  CHECK(zero["totals"]["virtual_points"].get<int>() > def["totals"]["virtual_points"].get<int>());
+  const auto bad = run_tool({"generate", "--frame", mvp::test::nuscenes_frame().string(), "--out",
+                             (tmp / "bad").string(), "--mask-border", "-1"});
+  CHECK(bad.status != 0);
+  CHECK(bad.output.find("--mask-border: -1") != std::string::npos);
+  CHECK(!fs::exists(tmp / "bad"));
+  const auto gen = run_tool({"generate", "--frame", mvp::test::kitti_frame("000008").string(),
+                             "--out", (tmp / "gen").string(), "--mask-border", "2"});
+  INFO(gen.output);
+  REQUIRE(gen.status == 0);
+  const auto summary = nlohmann::json::parse(mvp::test::slurp(tmp / "gen" / "summary.json"));
+  CHECK(summary["parameters"]["mask_border_px"] == 2);
+}
+
 TEST_CASE("errors: one line naming the file and field, non-zero exit, no partial output") {
   const TempDir tmp("tool_errors");
   const fs::path frame = copy_frame(mvp::test::kitti_frame("000008"), tmp / "frame");
-  const fs::path out = tmp / "out";
+  const fs::path out = tmp / "outs" / "out";  // outs/ holds nothing else
   auto expect_error = [&](std::vector<std::string> args, const std::string& needle) {
     CAPTURE(needle);
     const auto r = run_tool(args);
@@ -197,6 +217,9 @@ TEST_CASE("errors: one line naming the file and field, non-zero exit, no partial
     CHECK(r.output.find(needle) != std::string::npos);
     CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);  // one line
     CHECK(files_in(out).empty());  // nothing written, not even temporaries
+    // Nor beside it (staging directory, lock file, a parent it created).
+    CHECK(files_in(out.parent_path()) ==
+          (fs::exists(out) ? std::vector<std::string>{"out"} : std::vector<std::string>{}));
   };
   const std::vector<std::string> base{"generate", "--frame", frame.string(), "--out", out.string()};
   auto with = [&](std::vector<std::string> extra) {
@@ -293,6 +316,13 @@ TEST_CASE("errors: one line naming the file and field, non-zero exit, no partial
     const auto r = run_tool(with({"--depth", "magic"}));
     CHECK(r.status != 0);
     CHECK(files_in(out) == std::vector<std::string>{"keep.txt"});
+    // ... and a directory of other files is never replaced, even by a run that would succeed.
+    const auto r2 = run_tool(base);
+    CHECK(r2.status != 0);
+    CHECK(r2.output.find("out: is a non-empty directory that is not an mvp output set") !=
+          std::string::npos);
+    CHECK(files_in(out) == std::vector<std::string>{"keep.txt"});
+    CHECK(files_in(out.parent_path()) == std::vector<std::string>{"out"});
   }
 }
 

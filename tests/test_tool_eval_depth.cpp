@@ -2,11 +2,13 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "app/frame.hpp"
 #include "app/image_io.hpp"
 #include "mvp/completion/strategies.hpp"
 #include "support/files.hpp"
@@ -96,6 +98,57 @@ TEST_CASE("eval-depth: on a fronto-parallel plane every strategy is exact") {
     CHECK(s["depth_error"]["mae_m"].get<double>() < 1e-4);
     CHECK(s["virtual_points"].get<int>() > 900);
   }
+  // Ordinary sampling: every virtual point lies on the face, inside the 0.2 m thick box.
+  CHECK(j["box_distance"]["masks"] == 1);
+  CHECK(j["box_distance"]["masks_with_object_points"] == 1);
+  REQUIRE(j["box_distance"]["strategies"].size() == 6);
+  for (const auto& s : j["box_distance"]["strategies"]) {
+    CAPTURE(s["strategy"].get<std::string>());
+    CHECK(s["masks"] == 1);
+    CHECK(s["masks_with_virtual"] == 1);
+    CHECK(s["recall"] == 1.0);
+    CHECK(s["virtual_points"] == 50);
+    CHECK(s["points_per_mask"] == 50.0);
+    CHECK(s["samples"] == 50);
+    CHECK(s["dropped_no_depth"] == 0);
+    CHECK(s["mean_m"].get<double>() < 1e-6);
+    CHECK(s["within_0_3m"] == 1.0);
+    CHECK(s["beyond_1m"] == 0.0);
+  }
+}
+
+TEST_CASE("eval-depth: the box distance is the distance to the nearest point of the box") {
+  // A box turned by 30 degrees; the distance against a brute-force minimum over a dense grid of
+  // the box's points (spacing 5 cm: the brute force is at most 5 cm * sqrt(3) / 2 too far).
+  mvp::tools::Box3 box;
+  box.x = 3;
+  box.y = -1;
+  box.z = 0.8;
+  box.l = 4;
+  box.w = 2;
+  box.h = 1.6;
+  box.yaw = 0.5236;
+  const double c = std::cos(box.yaw), s = std::sin(box.yaw);
+  const std::vector<std::array<double, 3>> queries = {
+      {3, -1, 0.8}, {4.5, -0.5, 1.2}, {8, 1, 0.5}, {3, -1, 4}, {-2, -4, -1}, {3.1, 0.6, 0.8}};
+  for (const auto& q : queries) {
+    double brute = INFINITY;
+    for (double lx = -2; lx <= 2 + 1e-9; lx += 0.05)
+      for (double ly = -1; ly <= 1 + 1e-9; ly += 0.05)
+        for (double lz = -0.8; lz <= 0.8 + 1e-9; lz += 0.05) {
+          const double px = box.x + c * lx - s * ly, py = box.y + s * lx + c * ly, pz = box.z + lz;
+          brute = std::min(brute, std::hypot(q[0] - px, q[1] - py, q[2] - pz));
+        }
+    const double d = box.distance(q[0], q[1], q[2]);
+    CAPTURE(q[0]);
+    CAPTURE(q[1]);
+    CAPTURE(q[2]);
+    CHECK(d <= brute + 1e-9);
+    CHECK(d >= brute - 0.05);
+    CHECK((d == 0) == box.contains(q[0], q[1], q[2]));
+  }
+  // Straight above the top face by 2 m: exactly 2.
+  CHECK(box.distance(3, -1, 0.8 + 0.8 + 2) == doctest::Approx(2.0));
 }
 
 TEST_CASE("eval-depth: on a tilted plane nearest errs and bilinear stays exact") {
@@ -132,4 +185,28 @@ TEST_CASE("eval-depth --demo --dilate grows the demo's masks, and rejects a bad 
   const auto bad = mvp::test::run_tool({"eval-depth", "--demo", "--dilate", "100"});
   CHECK(bad.status != 0);
   CHECK(bad.output.find("--dilate: 100") != std::string::npos);
+}
+
+TEST_CASE("eval-depth --demo --erode and --shift change the masks; bad values are named") {
+  const mvp::test::TempDir tmp("eval_erode");
+  const fs::path report = tmp / "report.json";
+  const auto r = mvp::test::run_tool({"eval-depth", "--demo", "--erode", "2", "--shift", "3,-1",
+                                      "--strategies", "nearest,object", "--out", report.string()});
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  const auto j = nlohmann::json::parse(mvp::test::slurp(report));
+  CHECK(j["mask_erosion_px"] == 2);
+  CHECK(j["mask_shift_px"] == nlohmann::json::array({3, -1}));
+  const auto& bd = j["box_distance"];
+  REQUIRE(bd["strategies"].size() == 2);
+  // Each demo mask has its object's box: every mask is scored.
+  CHECK(bd["masks"].get<int>() > 50);
+  CHECK(bd["masks_with_object_points"] <= bd["masks"]);
+  CHECK(bd["strategies"][0]["masks"] == bd["masks"]);
+  CHECK(bd["strategies"][0]["recall"].get<double>() > 0.8);
+  for (const char* bad : {"3", "3,x", "1,2,3", "70,0"}) {
+    const auto b = mvp::test::run_tool({"eval-depth", "--demo", "--shift", bad});
+    CHECK(b.status != 0);
+    CHECK(b.output.find(std::string("--shift: '") + bad + "'") != std::string::npos);
+  }
 }

@@ -13,6 +13,7 @@
 #include "mvp/completion/foreground.hpp"
 #include "mvp/completion/knn_idw.hpp"
 #include "mvp/completion/nearest.hpp"
+#include "mvp/completion/object.hpp"
 #include "mvp/generator/generator.hpp"
 #include "mvp/generator/parity.hpp"
 #include "mvp/sampling/stratified.hpp"
@@ -113,6 +114,11 @@ TEST_CASE("invariants hold on every real frame for every strategy") {
         cloud, cams, dets,
         run(mvp::VirtualPointGenerator<M, mvp::UniformSampler, mvp::ForegroundNearest>(), frame,
             cams, dets),
+        nearest);
+    mvp::test::check_invariants<mvp::StandardPixels, M>(
+        cloud, cams, dets,
+        run(mvp::VirtualPointGenerator<M, mvp::UniformSampler, mvp::ObjectNearest>(), frame, cams,
+            dets),
         nearest);
     // Parity mode: tau virtual points per mask that owns points, first-owner frustums.
     const auto parity = run(mvp::make_parity_generator<M>(1), frame, cams, dets);

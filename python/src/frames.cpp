@@ -113,7 +113,10 @@ std::unique_ptr<PyDemo> demo_scene(std::uint64_t seed, int mask_dilation_px) {
   auto d = std::make_unique<PyDemo>();
   {
     py::gil_scoped_release release;
-    d->demo = tools::make_demo_scene({seed, mask_dilation_px});
+    tools::DemoOptions options;
+    options.seed = seed;
+    options.mask_dilation_px = mask_dilation_px;
+    d->demo = tools::make_demo_scene(options);
   }
   d->cameras = camera_list(d->demo.calib, d->demo.cameras);
   d->camera_names = camera_names(d->demo.calib);

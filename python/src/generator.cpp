@@ -17,22 +17,23 @@
 namespace mvp::python {
 namespace {
 
+// DetectionStats counts, in the order of the SweepArrays::det arrays.
+constexpr const char* detection_stat_names[] = {
+    "mask_pixels", "frustum_points", "frustum_removed", "frustum_hidden",
+    "samples",     "virtual_points", "no_neighbor",     "unproject_failed"};
+
 // The arrays of one sweep, computed without the GIL and adopted by numpy after.
 struct SweepArrays {
   Buffer<float> virtual_rows, real_rows, uv, depth;
   Buffer<std::int32_t> meta;
   Buffer<std::int64_t> real_index;
   std::size_t virtual_cols = 0, real_cols = 0;
-  std::vector<std::int64_t> det[7];  // DetectionStats counts, in stat_names order
+  std::vector<std::int64_t> det[std::size(detection_stat_names)];
   std::vector<bool> empty_frustum;
   std::vector<std::int64_t> cam[3];  // in_image, rejected_by_model, outside_image
   SweepStats totals;
   double seconds = 0;
 };
-
-constexpr const char* detection_stat_names[7] = {
-    "mask_pixels",    "frustum_points", "frustum_removed", "samples",
-    "virtual_points", "no_neighbor",    "unproject_failed"};
 
 void fill_arrays(const GeneratorOutput<float>& out, const PointCloudView& cloud,
                  std::size_t painted_fields, SweepArrays& a) {
@@ -50,9 +51,11 @@ void fill_arrays(const GeneratorOutput<float>& out, const PointCloudView& cloud,
     a.depth[i] = out.virtual_points[i].depth;
   }
   for (const DetectionStats& s : out.detection_stats) {
-    const std::size_t v[7] = {s.mask_pixels,    s.frustum_points, s.frustum_removed, s.samples,
-                              s.virtual_points, s.no_neighbor,    s.unproject_failed};
-    for (int k = 0; k < 7; ++k) a.det[k].push_back(static_cast<std::int64_t>(v[k]));
+    const std::size_t v[std::size(detection_stat_names)] = {
+        s.mask_pixels, s.frustum_points, s.frustum_removed, s.frustum_hidden,
+        s.samples,     s.virtual_points, s.no_neighbor,     s.unproject_failed};
+    for (std::size_t k = 0; k < std::size(detection_stat_names); ++k)
+      a.det[k].push_back(static_cast<std::int64_t>(v[k]));
     a.empty_frustum.push_back(s.empty_frustum);
   }
   for (const CameraProjectionStats& s : out.camera_stats) {
@@ -72,6 +75,7 @@ py::dict totals_dict(const SweepStats& t) {
   d["empty_frustums"] = t.empty_frustums;
   d["frustum_points"] = t.frustum_points;
   d["frustum_removed"] = t.frustum_removed;
+  d["frustum_hidden"] = t.frustum_hidden;
   d["samples"] = t.samples;
   d["virtual_points"] = t.virtual_points;
   d["no_neighbor"] = t.no_neighbor;
@@ -134,7 +138,7 @@ class PyGenerator {
       std::optional<GivenSamples<float>> given;
       if (sample_rows) {
         try {
-          given = tools::given_samples_from_rows(po, *sample_rows, scratch->detections.size());
+          given = tools::given_samples_from_rows(po, *sample_rows, scratch->detections, cameras_);
         } catch (const Error& e) {
           detail::fail("samples: ", e.what());
         }
@@ -159,7 +163,8 @@ class PyGenerator {
     out["virtual_depth"] = adopt(std::move(arrays.depth), {m});
     py::dict stats = totals_dict(arrays.totals);
     py::dict per_detection;
-    for (int k = 0; k < 7; ++k) per_detection[detection_stat_names[k]] = int_array(arrays.det[k]);
+    for (std::size_t k = 0; k < std::size(detection_stat_names); ++k)
+      per_detection[detection_stat_names[k]] = int_array(arrays.det[k]);
     py::array_t<bool> empty(static_cast<py::ssize_t>(arrays.empty_frustum.size()));
     for (std::size_t i = 0; i < arrays.empty_frustum.size(); ++i)
       empty.mutable_data()[i] = arrays.empty_frustum[i];

@@ -268,4 +268,4 @@ def test_readme_python_example(capsys, monkeypatch):
     block = readme.split("```python\n", 1)[1].split("```", 1)[0]
     monkeypatch.chdir(STUB.parents[2])
     exec(compile(block, "README.md", "exec"), {})
-    assert capsys.readouterr().out.strip() == "(3300, 14) (1682, 16)"
+    assert capsys.readouterr().out.strip() == "(3150, 14) (1682, 16)"

@@ -1,7 +1,7 @@
 #pragma once
-// Access to the real frames in data/ (the repository's sample data) for tests. A test that needs them and cannot find
-// them fails loudly (never skips): MVP_DATA_DIR is set by CMake and may be overridden with the
-// environment variable of the same name.
+// Access to the real frames in data/ (the repository's sample data) for tests. A test that needs
+// them and cannot find them fails loudly (never skips): MVP_DATA_DIR is set by CMake and may be
+// overridden with the environment variable of the same name.
 #include <doctest/doctest.h>
 
 #include <cstdlib>

@@ -3,10 +3,12 @@
 #include <doctest/doctest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <vector>
 
 namespace mvp::test {
 
@@ -49,6 +51,27 @@ inline void put(const std::filesystem::path& p, const std::string& bytes) {
   std::ofstream out(p, std::ios::binary);
   out << bytes;
   REQUIRE_MESSAGE(out, "cannot write " << p.string());
+}
+
+// Every entry of `dir` (hidden ones too), sorted; empty if `dir` does not exist.
+inline std::vector<std::string> files_in(const std::filesystem::path& dir) {
+  std::vector<std::string> names;
+  if (!std::filesystem::exists(dir)) return names;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// A writable copy of a frame directory (the repository's data/ may be read-only).
+inline std::filesystem::path copy_frame(const std::filesystem::path& from,
+                                        const std::filesystem::path& to) {
+  namespace fs = std::filesystem;
+  fs::copy(from, to, fs::copy_options::recursive);
+  for (const auto& e : fs::recursive_directory_iterator(to))
+    fs::permissions(e.path(), fs::perms::owner_write, fs::perm_options::add);
+  fs::permissions(to, fs::perms::owner_write, fs::perm_options::add);
+  return to;
 }
 
 // The message of the mvp::Error (or other std::exception) that f() throws; "" if none.

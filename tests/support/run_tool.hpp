@@ -37,9 +37,8 @@ inline std::string shell_quote(const std::string& s) {
   return q;
 }
 
-inline ToolRun run_tool(const std::vector<std::string>& args) {
-  std::string cmd = shell_quote(tool_path());
-  for (const auto& a : args) cmd.append(" ").append(shell_quote(a));
+// Runs a shell command line, capturing stdout and stderr together.
+inline ToolRun run_command(std::string cmd) {
   cmd.append(" 2>&1");
   ToolRun r;
   FILE* pipe = ::popen(cmd.c_str(), "r");
@@ -50,6 +49,12 @@ inline ToolRun run_tool(const std::vector<std::string>& args) {
   const int st = ::pclose(pipe);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+inline ToolRun run_tool(const std::vector<std::string>& args) {
+  std::string cmd = shell_quote(tool_path());
+  for (const auto& a : args) cmd.append(" ").append(shell_quote(a));
+  return run_command(cmd);
 }
 
 }  // namespace mvp::test

@@ -35,10 +35,10 @@ class AnyModel {
       (!std::is_same_v<std::decay_t<M>, AnyModel>)AnyModel(M&& model)
       : model_(std::forward<M>(model)) {}  // NOLINT(google-explicit-constructor)
 
-  // The model named `name` (camera/models.hpp), e.g. from calib.json.
-  static AnyModel from_name(std::string_view name, Scalar fx, Scalar fy, Scalar cx, Scalar cy,
+  // The model named `model_name` (camera/models.hpp), e.g. from calib.json.
+  static AnyModel from_name(std::string_view model_name, Scalar fx, Scalar fy, Scalar cx, Scalar cy,
                             std::span<const Scalar> distortion) {
-    return with_camera_model<Scalar>(name, fx, fy, cx, cy, distortion,
+    return with_camera_model<Scalar>(model_name, fx, fy, cx, cy, distortion,
                                      [](auto model) { return AnyModel(std::move(model)); });
   }
 

@@ -6,9 +6,12 @@
 #include <limits>
 #include <optional>
 #include <span>
+#include <type_traits>
 
 #include "mvp/camera/camera_model.hpp"
+#include "mvp/core/compiler.hpp"
 #include "mvp/core/error.hpp"
+#include "mvp/core/lanes.hpp"
 #include "mvp/core/types.hpp"
 
 namespace mvp {
@@ -52,15 +55,27 @@ class Pinhole {
   }
 
   std::optional<Vec2> project(const Vec3& p_cam) const {
-    // z = +inf would otherwise land on (cx, cy) with infinite depth.
-    if (!(p_cam.z() > 0 && p_cam.z() < std::numeric_limits<Scalar>::infinity()))
-      return std::nullopt;
-    const Scalar inv_z = Scalar(1) / p_cam.z();
-    const Vec2 uv(fx_ * p_cam.x() * inv_z + cx_, fy_ * p_cam.y() * inv_z + cy_);
-    // u * 0 + v * 0 is NaN exactly when u or v is NaN or inf: one test instead of two
-    // isfinite branches in the hot loop of project_points.
-    if (!(uv.x() * Scalar(0) + uv.y() * Scalar(0) == Scalar(0))) return std::nullopt;
-    return uv;
+    Scalar u, v;
+    bool valid;
+    project_lanes(p_cam.x(), p_cam.y(), p_cam.z(), u, v, valid);
+    if (!valid) return std::nullopt;
+    return Vec2(u, v);
+  }
+
+  // project() written once for a Scalar T and for T = Lanes<Scalar>::Vector (8 points at once,
+  // camera/projection.hpp): (u, v) of the camera-frame point (x, y, z), and whether it is
+  // valid in `valid` (a bool, or a lane mask). u and v are computed, meaningless, for an invalid
+  // point.
+  template <class T>
+  MVP_ALWAYS_INLINE void project_lanes(const T& x, const T& y, const T& z, T& u, T& v,
+                                       lane_bool_t<T>& valid) const {
+    const Scalar inf = std::numeric_limits<Scalar>::infinity();
+    const T inv_z = Scalar(1) / z;
+    u = fx_ * x * inv_z + cx_;
+    v = fy_ * y * inv_z + cy_;
+    // z = +inf would otherwise land on (cx, cy) with infinite depth. u * 0 + v * 0 is NaN
+    // exactly when u or v is NaN or inf: one test instead of two isfinite branches.
+    valid = (z > Scalar(0)) & (z < inf) & (u * Scalar(0) + v * Scalar(0) == Scalar(0));
   }
 
   std::optional<Vec3> unproject(const Vec2& uv, Scalar depth) const {

@@ -16,7 +16,9 @@
 #include <cmath>
 #include <concepts>
 #include <string_view>
+#include <type_traits>
 
+#include "mvp/core/lanes.hpp"
 #include "mvp/core/types.hpp"
 
 namespace mvp {
@@ -42,18 +44,33 @@ concept PixelConvention = requires {
 static_assert(PixelConvention<StandardPixels>);
 static_assert(PixelConvention<ReferencePixels>);
 
-// In-image test of a continuous coordinate under convention C (false for NaN).
+// In-image test of a continuous coordinate under convention C (false for NaN), into `in`. T is a
+// Scalar (`in` a bool) or a vector of lanes (core/lanes.hpp; `in` a lane mask).
+template <PixelConvention C, class T>
+inline void in_image_into(const T& u, const T& v, ImageSize size, lane_bool_t<T>& in) {
+  using Scalar = lane_scalar_t<T>;
+  // Bitwise & keeps the test branch-free inside the projection loop.
+  in = (u >= Scalar(C::first)) & (u < Scalar(size.width)) & (v >= Scalar(C::first)) &
+       (v < Scalar(size.height));
+}
 template <PixelConvention C, class Scalar>
 inline bool in_image(Scalar u, Scalar v, ImageSize size) {
-  // Bitwise & keeps the test branch-free inside the projection loop.
-  return (u >= Scalar(C::first)) & (u < Scalar(size.width)) & (v >= Scalar(C::first)) &
-         (v < Scalar(size.height));
+  bool in;
+  in_image_into<C>(u, v, size, in);
+  return in;
 }
-
 // The integer pixel of an in-image coordinate: (floor(u), floor(v)).
 template <class Scalar>
 inline int pixel_of(Scalar u) {
   return static_cast<int>(std::floor(u));
+}
+
+// pixel_of for a coordinate known to be in the image (u >= 0 under both conventions), where
+// truncation is floor: the baseline x86-64 build has no rounding instruction (SSE4.1) and calls
+// libm's floor, which was 5 % of a sweep's instructions in the generator's frustum build.
+template <class Scalar>
+inline int pixel_of_in_image(Scalar u) {
+  return static_cast<int>(u);
 }
 
 // The continuous coordinate an integer pixel is unprojected at.

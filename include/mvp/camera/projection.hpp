@@ -11,7 +11,10 @@
 //
 // Thread safety: project_points only reads the cloud and the cameras; separate buffers may be
 // filled from separate threads.
+#include <algorithm>
+#include <concepts>
 #include <cstddef>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -19,7 +22,9 @@
 #include "mvp/camera/camera.hpp"
 #include "mvp/camera/camera_model.hpp"
 #include "mvp/camera/pixel_convention.hpp"
+#include "mvp/core/compiler.hpp"
 #include "mvp/core/error.hpp"
+#include "mvp/core/lanes.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/core/types.hpp"
 
@@ -45,10 +50,33 @@ template <class Scalar>
 class ProjectionBuffer;
 
 namespace detail {
-template <PixelConvention Convention, bool CheckFinite, CameraModel M>
-void project_with_model(const PointCloudView& cloud, const M& model,
-                        const Rigid3<typename M::Scalar>& cam_from_lidar, ImageSize size,
-                        ProjectionBuffer<typename M::Scalar>& buf);
+struct ProjectionAccess;
+
+// The points of one stretch of the sweep, as x, y, z lanes (structure of arrays), read once and
+// projected into every camera. Non-finite points are stored as NaN in all three coordinates, so
+// that every camera's depth row gives NaN and rejects them; the lanes past the stretch's end
+// are NaN too.
+struct PointBlock {
+  static constexpr std::size_t capacity = 256;  // 3 KB: stays in L1 while 6 cameras read it
+  alignas(32) float x[capacity], y[capacity], z[capacity];
+  std::size_t first = 0;  // index in the sweep of lane 0
+  std::size_t lanes = 0;  // points, rounded up to whole blocks of Lanes::count
+};
+
+template <PixelConvention Convention, CameraModel M>
+void project_block(const PointBlock& block, const M& model, const Rigid3<typename M::Scalar>& pose,
+                   ImageSize size, ProjectionBuffer<typename M::Scalar>& buf);
+
+// A model whose project() has a form for 8 lanes at once (Pinhole::project_lanes): projected
+// without leaving the vector registers. Other models run their project() per lane, on the lanes
+// in front of the camera.
+template <class M>
+concept LaneProjection = requires(const M& m, const typename Lanes<typename M::Scalar>::Vector& x,
+                                  typename Lanes<typename M::Scalar>::Vector& u,
+                                  typename Lanes<typename M::Scalar>::Mask& valid) {
+  m.project_lanes(x, x, x, u, u, valid);
+};
+
 }  // namespace detail
 
 template <class Scalar>
@@ -63,20 +91,50 @@ class ProjectionBuffer {
   // Pre-size for sweeps of up to num_points points, so that even the first sweep does not
   // allocate inside project_points.
   void reserve(std::size_t num_points) {
-    if (storage_.size() < num_points) storage_.resize(num_points);
+    // Whole blocks of lanes: the last block appends (without keeping) past the sweep's end.
+    const std::size_t lanes =
+        (num_points + Lanes<Scalar>::count - 1) / Lanes<Scalar>::count * Lanes<Scalar>::count;
+    if (storage_.size() < lanes) storage_.resize(lanes);
   }
 
  private:
-  template <PixelConvention, bool, CameraModel M>
-  friend void detail::project_with_model(const PointCloudView&, const M&,
-                                         const Rigid3<typename M::Scalar>&, ImageSize,
-                                         ProjectionBuffer<typename M::Scalar>&);
+  friend struct detail::ProjectionAccess;
   std::vector<ProjectedPoint<Scalar>> storage_;
   std::size_t count_ = 0;
+  std::size_t accepted_ = 0;  // during a sweep: points in front of the camera, valid for its model
   CameraProjectionStats stats_;
 };
 
 namespace detail {
+
+// project_points' access to a buffer's storage and sweep counters.
+struct ProjectionAccess {
+  template <class Scalar>
+  static void begin_sweep(ProjectionBuffer<Scalar>& b, std::size_t num_points) {
+    b.reserve(num_points);
+    b.count_ = 0;
+    b.accepted_ = 0;
+  }
+  template <class Scalar>
+  static void end_sweep(ProjectionBuffer<Scalar>& b, std::size_t num_points,
+                        std::size_t non_finite) {
+    b.stats_.in_image = b.count_;
+    b.stats_.rejected_by_model = num_points - non_finite - b.accepted_;
+    b.stats_.outside_image = b.accepted_ - b.count_;
+  }
+  template <class Scalar>
+  static ProjectedPoint<Scalar>* data(ProjectionBuffer<Scalar>& b) {
+    return b.storage_.data();
+  }
+  template <class Scalar>
+  static std::size_t& count(ProjectionBuffer<Scalar>& b) {
+    return b.count_;
+  }
+  template <class Scalar>
+  static std::size_t& accepted(ProjectionBuffer<Scalar>& b) {
+    return b.accepted_;
+  }
+};
 
 // x * 0 is NaN exactly when x is NaN or inf, and +-0 otherwise: a branch-free finiteness test
 // that is not fooled by x + y + z overflowing.
@@ -84,73 +142,91 @@ inline bool all_finite(float x, float y, float z) {
   return (x * 0.f + y * 0.f + z * 0.f) == 0.f;
 }
 
-// The in-image projections of `cloud` into `buf` for a camera of model `model`, pose
-// cam_from_lidar and image `size`. With CheckFinite, non-finite points are skipped first (and
-// left out of the camera's statistics); without it the cloud must hold none (project_points
-// counts them beforehand).
-template <PixelConvention Convention, bool CheckFinite, CameraModel M>
-void project_with_model(const PointCloudView& cloud, const M& model,
-                        const Rigid3<typename M::Scalar>& cam_from_lidar_in, ImageSize size,
-                        ProjectionBuffer<typename M::Scalar>& buf) {
-  using Scalar = typename M::Scalar;
-  const std::size_t n = cloud.size();
-  const std::size_t ps = cloud.point_stride(), fs = cloud.field_stride();
-  const float* base = cloud.data();
-  buf.reserve(n);
-  ProjectedPoint<Scalar>* dst = buf.storage_.data();
-  // A local copy: stores into dst could otherwise alias the transform and force reloads.
-  const Rigid3<Scalar> cam_from_lidar = cam_from_lidar_in;
-  std::size_t count = 0, rejected = 0, bad = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const float* p = base + i * ps;
-    const float x = p[0], y = p[fs], z = p[2 * fs];
-    if constexpr (CheckFinite) {
-      if (!all_finite(x, y, z)) {
-        ++bad;
-        continue;
-      }
-    }
-    const Vec3<Scalar> p_lidar{Scalar(x), Scalar(y), Scalar(z)};
-    // Every convention needs depth z > 0: computing and testing it before x and y spares the
-    // half of the sweep behind each camera the rest of the transform and the model (for the
-    // fisheye, an atan2).
-    const Scalar depth = cam_from_lidar.apply_row(2, p_lidar);
-    if (!(depth > 0)) {
-      ++rejected;
-      continue;
-    }
-    const Vec3<Scalar> p_cam(cam_from_lidar.apply_row(0, p_lidar),
-                             cam_from_lidar.apply_row(1, p_lidar), depth);
-    const auto uv = model.project(p_cam);
-    if (!uv) {
-      ++rejected;
-      continue;
-    }
-    const Scalar u = uv->x(), v = uv->y();
-    // Branch-free append: always write, advance only when kept (capacity n suffices).
-    dst[count] = ProjectedPoint<Scalar>{static_cast<PointIndex>(i), u, v, p_cam.z()};
-    count += static_cast<std::size_t>(in_image<Convention>(u, v, size));
-  }
-  buf.count_ = count;
-  buf.stats_.in_image = count;
-  buf.stats_.rejected_by_model = rejected;
-  buf.stats_.outside_image = n - bad - rejected - count;
+// Row i of pose * (x, y, z) on 8 lanes: Rigid3::apply_row's expression, Eigen's unrolled dot
+// r0 x + (r1 y + r2 z), then + t, so that each lane has the bits of the scalar path.
+template <class Scalar, class V = typename Lanes<Scalar>::Vector>
+MVP_ALWAYS_INLINE inline void apply_row_lanes(const Rigid3<Scalar>& pose, int i, const V& x,
+                                              const V& y, const V& z, V& out) {
+  const auto& r = pose.rotation();
+  out = r(i, 0) * x + (r(i, 1) * y + r(i, 2) * z) + pose.translation()(i);
 }
 
-// Camera `cam`'s projections. A camera of AnyModel dispatches once, here, and then runs the held
-// model's own loop: a mixed rig projects as fast as single-model rigs.
-template <PixelConvention Convention, bool CheckFinite, CameraModel M>
-void project_camera(const PointCloudView& cloud, const Camera<M>& cam,
-                    ProjectionBuffer<typename M::Scalar>& buf) {
+// The projections of one PointBlock into one camera, appended to buf (in lane order, so in
+// increasing point index). Per block of 8 lanes the depth row comes first: a block wholly
+// behind the camera (about half of them for each camera of a surround rig) costs 3 products.
+// The append is branch-free inside a block: every lane is written, the count advances over the
+// kept ones (the capacity is whole blocks, ProjectionBuffer::reserve).
+template <PixelConvention Convention, CameraModel M>
+MVP_CLONES void project_block(const PointBlock& block, const M& model,
+                              const Rigid3<typename M::Scalar>& pose_in, ImageSize size,
+                              ProjectionBuffer<typename M::Scalar>& buf) {
+  using Scalar = typename M::Scalar;
+  using L = Lanes<Scalar>;
+  using V = typename L::Vector;
+  constexpr int lanes = L::count;
+  // Local copies: stores into dst could otherwise alias them and force reloads.
+  const Rigid3<Scalar> pose = pose_in;
+  const M m = model;
+  ProjectedPoint<Scalar>* dst = ProjectionAccess::data(buf);
+  std::size_t count = ProjectionAccess::count(buf), accepted = ProjectionAccess::accepted(buf);
+  typename L::Mask accepted_lanes{};  // per lane, the valid points of LaneProjection models
+  for (std::size_t i = 0; i < block.lanes; i += lanes) {
+    V x, y, z, depth, x_cam, y_cam;
+    L::load(block.x + i, x);
+    L::load(block.y + i, y);
+    L::load(block.z + i, z);
+    apply_row_lanes(pose, 2, x, y, z, depth);
+    // Every convention needs depth > 0.
+    if (!L::any(depth > Scalar(0))) continue;
+    apply_row_lanes(pose, 0, x, y, z, x_cam);
+    apply_row_lanes(pose, 1, x, y, z, y_cam);
+    const auto index = static_cast<PointIndex>(block.first + i);
+    if constexpr (LaneProjection<M>) {
+      V u, v;
+      typename L::Mask valid, in;
+      m.project_lanes(x_cam, y_cam, depth, u, v, valid);
+      in_image_into<Convention>(u, v, size, in);
+      accepted_lanes -= valid;  // + 1 per valid lane
+      const typename L::Mask keep = valid & in;
+      // Most blocks in front of a camera are still outside its image: no append at all.
+      if (!L::any(keep)) continue;
+      for (int l = 0; l < lanes; ++l) {
+        dst[count] = ProjectedPoint<Scalar>{index + l, u[l], v[l], depth[l]};
+        count += static_cast<std::size_t>(keep[l] & 1);
+      }
+    } else {
+      for (int l = 0; l < lanes; ++l) {
+        if (!(depth[l] > 0)) continue;
+        const auto uv = m.project(Vec3<Scalar>(x_cam[l], y_cam[l], depth[l]));
+        if (!uv) continue;
+        ++accepted;
+        const Scalar u = uv->x(), v = uv->y();
+        dst[count] = ProjectedPoint<Scalar>{index + l, u, v, depth[l]};
+        count += static_cast<std::size_t>(in_image<Convention>(u, v, size));
+      }
+    }
+  }
+  for (int l = 0; l < lanes; ++l) accepted += static_cast<std::size_t>(accepted_lanes[l]);
+  ProjectionAccess::count(buf) = count;
+  ProjectionAccess::accepted(buf) = accepted;
+}
+
+// Camera `cam`'s projections of one block. A camera of AnyModel dispatches here, once per
+// block, and then runs the held model's own loop.
+template <PixelConvention Convention, CameraModel M>
+void project_camera_block(const PointBlock& block, const Camera<M>& cam,
+                          ProjectionBuffer<typename M::Scalar>& buf) {
   if constexpr (is_any_model_v<M>) {
     cam.model.visit([&](const auto& model) {
-      project_with_model<Convention, CheckFinite>(cloud, model, cam.cam_from_lidar, cam.size, buf);
+      project_block<Convention>(block, model, cam.cam_from_lidar, cam.size, buf);
     });
   } else {
-    project_with_model<Convention, CheckFinite>(cloud, cam.model, cam.cam_from_lidar, cam.size,
-                                                buf);
+    project_block<Convention>(block, cam.model, cam.cam_from_lidar, cam.size, buf);
   }
 }
+
+static_assert(LaneProjection<Pinhole<float>>);
+static_assert(LaneProjection<Pinhole<double>>);
 
 }  // namespace detail
 
@@ -166,19 +242,34 @@ std::size_t project_points(const PointCloudView& cloud, std::span<const Camera<M
   const std::size_t n = cloud.size();
   const std::size_t ps = cloud.point_stride(), fs = cloud.field_stride();
   const float* base = cloud.data();
-  // One pass counts the non-finite points; the common case of a clean sweep then runs a loop
-  // without the per-camera finiteness test.
+  for (ProjectionBuffer<typename M::Scalar>& buf : out)
+    detail::ProjectionAccess::begin_sweep(buf, n);
+  // One pass over the sweep for all cameras: each stretch of PointBlock::capacity points is
+  // gathered once into x, y, z lanes (whatever the view's layout), then projected into every
+  // camera while it is in L1.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  detail::PointBlock block;
   std::size_t non_finite = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const float* p = base + i * ps;
-    non_finite += !detail::all_finite(p[0], p[fs], p[2 * fs]);
+  for (std::size_t first = 0; first < n; first += detail::PointBlock::capacity) {
+    const std::size_t m = std::min(detail::PointBlock::capacity, n - first);
+    for (std::size_t k = 0; k < m; ++k) {
+      const float* p = base + (first + k) * ps;
+      const float x = p[0], y = p[fs], z = p[2 * fs];
+      const bool finite = detail::all_finite(x, y, z);
+      non_finite += !finite;
+      block.x[k] = finite ? x : nan;
+      block.y[k] = finite ? y : nan;
+      block.z[k] = finite ? z : nan;
+    }
+    block.first = first;
+    constexpr std::size_t lanes = Lanes<typename M::Scalar>::count;
+    block.lanes = (m + lanes - 1) / lanes * lanes;
+    for (std::size_t k = m; k < block.lanes; ++k) block.x[k] = block.y[k] = block.z[k] = nan;
+    for (std::size_t c = 0; c < cameras.size(); ++c)
+      detail::project_camera_block<Convention>(block, cameras[c], out[c]);
   }
-  for (std::size_t c = 0; c < cameras.size(); ++c) {
-    if (non_finite == 0)
-      detail::project_camera<Convention, false>(cloud, cameras[c], out[c]);
-    else
-      detail::project_camera<Convention, true>(cloud, cameras[c], out[c]);
-  }
+  for (ProjectionBuffer<typename M::Scalar>& buf : out)
+    detail::ProjectionAccess::end_sweep(buf, n, non_finite);
   return non_finite;
 }
 

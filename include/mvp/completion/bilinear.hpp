@@ -103,7 +103,7 @@ struct BilinearDepth : UsesEveryPoint {
     const double scale = std::max({std::abs(k1), std::abs(k0), 1e-300});
     constexpr double tol = 1e-9;
     std::array<double, 2> roots{};
-    int num_roots = 0;
+    std::size_t num_roots = 0;
     if (std::abs(k2) <= 1e-12 * scale) {
       if (std::abs(k1) <= 1e-300) return std::nullopt;
       roots[num_roots++] = -k0 / k1;
@@ -114,8 +114,8 @@ struct BilinearDepth : UsesEveryPoint {
       roots[num_roots++] = (-k1 - w) / (2 * k2);
       roots[num_roots++] = (-k1 + w) / (2 * k2);
     }
-    for (int r = 0; r < num_roots; ++r) {
-      const double t = roots[static_cast<std::size_t>(r)];
+    for (std::size_t r = 0; r < num_roots; ++r) {
+      const double t = roots[r];
       if (!(t >= -tol && t <= 1 + tol)) continue;
       const Eigen::Vector2d den = e + t * g, num = h - t * k;
       const double sp =

@@ -2,10 +2,12 @@
 // The DepthCompletion concept: how a sampled pixel of a mask gets its depth from the lidar points
 // that project into the mask (the mask's frustum).
 //
-//   c.prepare(frustum, scratch) -> size_t
+//   c.prepare(frustum, scratch) -> size_t, or c.prepare(frustum, mask, scratch) -> size_t
 //       called once per mask before the image grid is built; may remove points from the
 //       frustum (in place, keeping their order) and returns how many it removed. Strategies
-//       that use every point do nothing and return 0.
+//       that use every point do nothing and return 0. A strategy that needs the mask itself
+//       (where a point lies in it) takes the second form; detail::prepare_frustum calls
+//       whichever a strategy has.
 //   c.estimate(view, index, uv, scratch) -> optional<DepthEstimate>
 //       the depth (camera z, metres) at continuous pixel uv, from the frustum `view` and a
 //       PixelIndex (index/pixel_index.hpp) built over view.uv, for any index type (a strategy's
@@ -25,6 +27,7 @@
 #include <vector>
 
 #include "mvp/core/error.hpp"
+#include "mvp/core/mask.hpp"
 #include "mvp/core/types.hpp"
 #include "mvp/index/image_grid.hpp"
 #include "mvp/index/pixel_index.hpp"
@@ -88,13 +91,26 @@ struct CompletionScratch {
   std::vector<std::uint32_t> order;
 };
 
+// The strategy's prepare step given the mask (MaskPrepare) or without it (FrustumPrepare).
+template <class C, class Scalar>
+concept MaskPrepare = requires(const C& c, FrustumBuffers<Scalar>& frustum,
+                               const InstanceMask& mask, CompletionScratch<Scalar>& scratch) {
+  { c.prepare(frustum, mask, scratch) } -> std::convertible_to<std::size_t>;
+};
+template <class C, class Scalar>
+concept FrustumPrepare = requires(const C& c, FrustumBuffers<Scalar>& frustum,
+                                  CompletionScratch<Scalar>& scratch) {
+  { c.prepare(frustum, scratch) } -> std::convertible_to<std::size_t>;
+};
+
 // Checked with the index the strategy will be queried through (ImageGrid by default).
 template <class C, class Scalar, class Index = ImageGrid<Scalar>>
 concept DepthCompletion = PixelIndex<Index, Scalar> &&
-    requires(const C& c, FrustumBuffers<Scalar>& frustum, const FrustumView<Scalar>& view,
-             const Index& index, const Vec2<Scalar>& uv, CompletionScratch<Scalar>& scratch) {
+    (MaskPrepare<C, Scalar> ||
+     FrustumPrepare<C, Scalar>)&&requires(const C& c, const FrustumView<Scalar>& view,
+                                          const Index& index, const Vec2<Scalar>& uv,
+                                          CompletionScratch<Scalar>& scratch) {
   { C::name } -> std::convertible_to<std::string_view>;
-  { c.prepare(frustum, scratch) } -> std::convertible_to<std::size_t>;
   { c.estimate(view, index, uv, scratch) } -> std::same_as<std::optional<DepthEstimate<Scalar>>>;
 };
 
@@ -107,6 +123,31 @@ struct UsesEveryPoint {
 };
 
 namespace detail {
+// c.prepare with the mask if the strategy takes it, else without.
+template <class C, class Scalar>
+std::size_t prepare_frustum(const C& c, FrustumBuffers<Scalar>& frustum, const InstanceMask& mask,
+                            CompletionScratch<Scalar>& scratch) {
+  if constexpr (MaskPrepare<C, Scalar>)
+    return c.prepare(frustum, mask, scratch);
+  else
+    return c.prepare(frustum, scratch);
+}
+
+// The clusters of ascending depths depth(0) <= ... <= depth(n - 1): a cluster ends where the
+// next depth is more than gap_m + gap_rel * depth(i) metres farther. Calls visit(begin, end)
+// for each cluster [begin, end), nearest first, until visit returns false.
+template <class DepthAt, class Visit>
+void for_each_depth_cluster(std::size_t n, DepthAt&& depth, double gap_m, double gap_rel,
+                            Visit&& visit) {
+  std::size_t begin = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i + 1 < n && double(depth(i + 1)) - double(depth(i)) <= gap_m + gap_rel * double(depth(i)))
+      continue;
+    if (!visit(begin, i + 1)) return;
+    begin = i + 1;
+  }
+}
+
 // max_pixel_distance (pixels, +inf = unlimited) as the squared limit of a grid query.
 template <class Scalar>
 Scalar sq_limit(double max_pixel_distance) {

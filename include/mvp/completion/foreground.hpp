@@ -58,22 +58,20 @@ struct ForegroundFilter {
     const std::size_t n = sorted.size();
     if (n < static_cast<std::size_t>(min_points)) return std::numeric_limits<double>::infinity();
     const double support = std::max<double>(min_points, min_fraction * double(n));
-    std::size_t best_end = 0, best_size = 0, begin = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (i + 1 < n &&
-          double(sorted[i + 1]) - double(sorted[i]) <= gap_m + gap_rel * double(sorted[i]))
-        continue;
-      const std::size_t end = i + 1;  // cluster [begin, end)
-      if (double(end - begin) >= support) {
-        best_end = end;
-        break;
-      }
-      if (end - begin > best_size) {
-        best_end = end;
-        best_size = end - begin;
-      }
-      begin = end;
-    }
+    std::size_t best_end = 0, best_size = 0;
+    detail::for_each_depth_cluster(
+        n, [&](std::size_t i) { return sorted[i]; }, gap_m, gap_rel,
+        [&](std::size_t begin, std::size_t end) {
+          if (double(end - begin) >= support) {
+            best_end = end;
+            return false;
+          }
+          if (end - begin > best_size) {
+            best_end = end;
+            best_size = end - begin;
+          }
+          return true;
+        });
     const double far = double(sorted[best_end - 1]);
     return far + margin_m + margin_rel * far;
   }
@@ -112,9 +110,10 @@ struct Foreground {
   }
 
   template <class Scalar>
-  std::size_t prepare(FrustumBuffers<Scalar>& f, CompletionScratch<Scalar>& s) const {
+  std::size_t prepare(FrustumBuffers<Scalar>& f, const InstanceMask& mask,
+                      CompletionScratch<Scalar>& s) const {
     const std::size_t removed = filter.apply(f, s);
-    return removed + inner.prepare(f, s);
+    return removed + detail::prepare_frustum(inner, f, mask, s);
   }
 
   template <class Scalar, PixelIndex<Scalar> Index>

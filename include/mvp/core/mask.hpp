@@ -64,6 +64,30 @@ class InstanceMask {
     return false;
   }
 
+  // How deep pixel (x, y) lies inside the mask: the smallest d >= 1 such that the pixel d steps
+  // away along its row or its column is not a mask pixel, capped at `cap`; 0 for a pixel
+  // outside the mask. The image edge does not count as the mask's border (an object cut by
+  // it continues beyond), so a mask filling the image has every pixel at `cap`.
+  int inset(int x, int y, int cap) const {
+    if (!box_.contains(x, y)) return 0;
+    int best = cap;
+    bool inside = false;
+    for (const PixelRun& run : row_runs(y)) {
+      if (x >= run.x_end) continue;
+      if (x < run.x_begin) break;
+      inside = true;
+      if (run.x_begin > 0) best = std::min(best, x - run.x_begin + 1);
+      if (run.x_end < image_size_.width) best = std::min(best, run.x_end - x);
+      break;
+    }
+    if (!inside) return 0;
+    for (int d = 1; d < best; ++d)
+      if ((y - d >= 0 && !contains(x, y - d)) ||
+          (y + d < image_size_.height && !contains(x, y + d)))
+        return d;
+    return best;
+  }
+
   // The k-th mask pixel in row-major order (k < num_pixels()), as (x, y).
   std::pair<int, int> pixel(std::size_t k) const {
     // row_pixels_[r] = pixels in rows before r; find the last r with row_pixels_[r] <= k.

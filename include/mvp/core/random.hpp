@@ -14,7 +14,13 @@
 //   draws from its own stream and results do not depend on processing order or threads:
 //     SplitMix64(mix(seed ^ mix(a + 1) ^ mix(mix(b + 1) + 0x5851F42D4C957F2D)))
 //   where mix is the SplitMix64 output function applied to its argument.
+//   sweep_id(token): the 64-bit identity of a sweep named by a dataset (a nuScenes sample_data
+//     token, a KITTI frame id), for the `sweep` argument of the generator, so that a sweep's
+//     samples depend only on the seed and the sweep, never on the order or the shard of a run:
+//     FNV-1a 64 of the token's bytes, h = 0xCBF29CE484222325; for each byte c:
+//     h = (h ^ c) * 0x100000001B3 (mod 2^64).
 #include <cstdint>
+#include <string_view>
 
 namespace mvp {
 
@@ -59,5 +65,14 @@ class SplitMix64 {
  private:
   std::uint64_t state_;
 };
+
+// FNV-1a 64 of `token` (see above). In Python:
+//   h = 0xCBF29CE484222325
+//   for c in token.encode(): h = ((h ^ c) * 0x100000001B3) % 2**64
+constexpr std::uint64_t sweep_id(std::string_view token) {
+  std::uint64_t h = 0xCBF29CE484222325ull;
+  for (const char c : token) h = (h ^ static_cast<unsigned char>(c)) * 0x100000001B3ull;
+  return h;
+}
 
 }  // namespace mvp

@@ -6,6 +6,9 @@
 //      contains, as the Frustum policy assigns them (generator/frustum.hpp);
 //   3. paint the real points of every frustum with the detection's semantic feature
 //      e = one-hot(class) || score, merged across masks and cameras (PaintMerge);
+//   3b. if the Completion policy asks for it (UsesOcclusion, completion/occlusion.hpp): a coarse
+//      z-buffer per camera over all of its projections, and the projections it shows hidden
+//      from the camera are left out of that policy's frustums (painting is unchanged);
 //   4. for each detection: the Completion policy may prune the frustum; a PixelIndex (ImageGrid
 //      unless the Index parameter says otherwise) is built on it; the Sampler draws pixels from
 //      the mask (detection d draws from its own stream SplitMix64::stream(seed, d)); each
@@ -33,6 +36,7 @@
 #include "mvp/camera/pixel_convention.hpp"
 #include "mvp/camera/projection.hpp"
 #include "mvp/completion/completion.hpp"
+#include "mvp/completion/occlusion.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/point_cloud.hpp"
@@ -81,10 +85,11 @@ struct GeneratorBuffers {
   std::vector<Vec2<Scalar>> samples;
   SamplerScratch sampler_scratch;
   CompletionScratch<Scalar> completion_scratch;
-  std::vector<std::int32_t> paint_slot;  // per input point: painted slot or -1
-  std::vector<float> paint_features;     // per slot, K + 1 values (max merge)
-  std::vector<std::int32_t> paint_best;  // per slot, best detection (highest-score merge)
-  std::vector<PointIndex> paint_points;  // per slot, the input point
+  std::vector<std::int32_t> paint_slot;    // per input point: painted slot or -1
+  std::vector<float> paint_features;       // per slot, K + 1 values (max merge)
+  std::vector<std::int32_t> paint_best;    // per slot, best detection (highest-score merge)
+  std::vector<PointIndex> paint_points;    // per slot, the input point
+  CameraDepthBuffer<Scalar> depth_buffer;  // the occlusion step's z-buffer (UsesOcclusion only)
 };
 
 struct GeneratorWorkspaceAccess;
@@ -127,6 +132,7 @@ class VirtualPointGenerator {
       : sampler_(std::move(sampler)), completion_(std::move(completion)), config_(config) {
     if (config_.num_classes < 1)
       detail::fail("VirtualPointGenerator: num_classes = ", config_.num_classes, " (need >= 1)");
+    if constexpr (UsesOcclusion<Completion>) completion_.occlusion.validate();
   }
 
   const Sampler& sampler() const { return sampler_; }
@@ -191,6 +197,8 @@ class VirtualPointGenerator {
       const ProjectionBuffer<Scalar>& proj = ws.projections[c];
       build_frustums(proj, cameras[c].size, detections, order, ws);
       paint(proj, detections, order, ws, K1);
+      if constexpr (UsesOcclusion<Completion>)
+        build_depth_buffer(proj, cameras[c].size, detections, order, ws);
       generate_camera(c, cameras[c], proj, detections, order, centre, sweep, ws, out);
     }
     finish_painting(cloud.size(), detections, ws, out, K1);
@@ -222,7 +230,7 @@ class VirtualPointGenerator {
     ws.cell_start.assign(static_cast<std::size_t>(cols) * static_cast<std::size_t>(rows) + 1, 0);
     ws.pixels.resize(n);
     for (std::size_t j = 0; j < n; ++j) {
-      const int x = pixel_of(proj[j].u), y = pixel_of(proj[j].v);  // in the image
+      const int x = pixel_of_in_image(proj[j].u), y = pixel_of_in_image(proj[j].v);
       ws.pixels[j] = {x, y};
       ws.cell_start[static_cast<std::size_t>((y >> shift) * cols + (x >> shift)) + 1]++;
     }
@@ -261,6 +269,22 @@ class VirtualPointGenerator {
     ws.frustum_offsets[order.size()] = ws.frustum_members.size();
   }
 
+  // The occlusion step's z-buffer of one camera, over the region of its masks.
+  void build_depth_buffer(const ProjectionBuffer<Scalar>& proj, ImageSize size,
+                          std::span<const Detection> detections,
+                          std::span<const std::uint32_t> order,
+                          Buffers& ws) const requires UsesOcclusion<Completion> {
+    PixelBox region;
+    for (const std::uint32_t det : order) {
+      const PixelBox b = detections[det].mask.box();
+      if (b.empty()) continue;
+      region = region.empty() ? b
+                              : PixelBox{std::min(region.x0, b.x0), std::min(region.y0, b.y0),
+                                         std::max(region.x1, b.x1), std::max(region.y1, b.y1)};
+    }
+    ws.depth_buffer.build(proj.points(), size, region, completion_.occlusion);
+  }
+
   void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
              std::span<const std::uint32_t> order, Buffers& ws, std::size_t K1) const {
     for (std::size_t k = 0; k < order.size(); ++k) {
@@ -292,23 +316,27 @@ class VirtualPointGenerator {
   void finish_painting(std::size_t n, std::span<const Detection> detections, Buffers& ws,
                        GeneratorOutput<Scalar>& out, std::size_t K1) const {
     // Scanning the slot array yields ascending indices without a sort; it is reset on the way.
-    out.painted_features.reserve(ws.paint_points.size() * K1);
-    for (std::size_t i = 0; i < n && out.painted_index.size() < ws.paint_points.size(); ++i) {
+    // The outputs are sized once and written in place (no per-point push_back or insert).
+    const std::size_t m = ws.paint_points.size();
+    out.painted_index.resize(m);
+    out.painted_features.resize(m * K1, 0.f);
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < n && k < m; ++i) {
       const std::int32_t slot = ws.paint_slot[i];
       if (slot < 0) continue;
       ws.paint_slot[i] = -1;
-      out.painted_index.push_back(static_cast<PointIndex>(i));
-      const std::size_t base = out.painted_features.size();
+      out.painted_index[k] = static_cast<PointIndex>(i);
+      float* dst = out.painted_features.data() + k * K1;
       if (config_.paint_merge == PaintMerge::max) {
         const float* f = ws.paint_features.data() + static_cast<std::size_t>(slot) * K1;
-        out.painted_features.insert(out.painted_features.end(), f, f + K1);
+        std::copy(f, f + K1, dst);
       } else {
-        out.painted_features.resize(base + K1, 0.f);
         const Detection& d =
             detections[static_cast<std::size_t>(ws.paint_best[static_cast<std::size_t>(slot)])];
-        out.painted_features[base + static_cast<std::size_t>(d.class_id)] = 1.f;
-        out.painted_features[base + K1 - 1] = d.score;
+        dst[static_cast<std::size_t>(d.class_id)] = 1.f;
+        dst[K1 - 1] = d.score;
       }
+      ++k;
     }
     out.totals.painted_points = out.painted_index.size();
   }
@@ -328,17 +356,25 @@ class VirtualPointGenerator {
       f.clear();
       for (std::size_t m = ws.frustum_offsets[k]; m < ws.frustum_offsets[k + 1]; ++m) {
         const ProjectedPoint<Scalar>& p = proj[ws.frustum_members[m]];
+        if constexpr (UsesOcclusion<Completion>)
+          if (ws.depth_buffer.hidden(p.u, p.v, p.depth)) {
+            st.frustum_hidden++;
+            continue;
+          }
         if (config_.snap_to_pixels)
-          f.uv.emplace_back(Scalar(pixel_of(p.u)) + centre, Scalar(pixel_of(p.v)) + centre);
+          f.uv.emplace_back(Scalar(pixel_of_in_image(p.u)) + centre,
+                            Scalar(pixel_of_in_image(p.v)) + centre);
         else
           f.uv.emplace_back(p.u, p.v);
         f.depth.push_back(p.depth);
         f.index.push_back(p.index);
       }
-      st.frustum_points = f.size();
-      st.frustum_removed = completion_.prepare(f, ws.completion_scratch);
+      st.frustum_points = f.size() + st.frustum_hidden;
+      st.frustum_removed = st.frustum_hidden +
+                           detail::prepare_frustum(completion_, f, d.mask, ws.completion_scratch);
       out.totals.frustum_points += st.frustum_points;
       out.totals.frustum_removed += st.frustum_removed;
+      out.totals.frustum_hidden += st.frustum_hidden;
       if (f.size() == 0) {
         st.empty_frustum = true;
         out.totals.empty_frustums++;

@@ -27,6 +27,7 @@ struct DetectionStats {
   std::size_t mask_pixels = 0;
   std::size_t frustum_points = 0;   // projections inside the mask (after the frustum policy)
   std::size_t frustum_removed = 0;  // removed by the depth strategy (e.g. background)
+  std::size_t frustum_hidden = 0;   // ... of which hidden from the camera (occlusion step)
   std::size_t samples = 0;          // pixels sampled
   std::size_t virtual_points = 0;
   std::size_t no_neighbor = 0;  // samples without a usable neighbour in range
@@ -42,6 +43,7 @@ struct SweepStats {
   std::size_t empty_frustums = 0;  // detections that produced nothing for lack of points
   std::size_t frustum_points = 0;
   std::size_t frustum_removed = 0;
+  std::size_t frustum_hidden = 0;
   std::size_t samples = 0;
   std::size_t virtual_points = 0;
   std::size_t no_neighbor = 0;

@@ -30,8 +30,12 @@ namespace mvp::io {
 
 // atomic: temporary + fsync + rename (the default everywhere). direct: write the target in
 // place (for pipes, /dev/stdout or file systems without rename); a failure still removes the
-// partial target.
-enum class WriteMode { atomic, direct };
+// partial target. atomic_unsynced: temporary + rename without the fsyncs, so readers and a
+// killed process still see the old file or the complete new one, but after a power loss the
+// new file may be empty until the caller has synced the file system (syncfs); for callers that
+// sync many files at once and only then record them as done (the dataset runner's batches:
+// an fsync per file costs ~11 ms here, more than the file's whole computation).
+enum class WriteMode { atomic, direct, atomic_unsynced };
 
 namespace detail {
 
@@ -138,7 +142,7 @@ class AtomicFile {
   void finish() {
     if (finished_) return;
     if (fd_ < 0) mvp::detail::fail(target_.string(), ": finish after the file was discarded");
-    if (regular_) {  // pipes and devices (direct mode) cannot be synced
+    if (regular_ && mode_ != WriteMode::atomic_unsynced) {  // pipes and devices cannot be synced
       int rc;
       do rc = ::fsync(fd_);
       while (rc != 0 && errno == EINTR);
@@ -153,10 +157,10 @@ class AtomicFile {
   void publish() {
     if (published_) return;
     if (!finished_) mvp::detail::fail(target_.string(), ": publish before finish");
-    if (mode_ == WriteMode::atomic) {
+    if (mode_ != WriteMode::direct) {
       if (::rename(temp_.c_str(), target_.c_str()) != 0)
         fail_errno("cannot rename the temporary over the target", errno);
-      detail::sync_directory(target_.parent_path());
+      if (mode_ == WriteMode::atomic) detail::sync_directory(target_.parent_path());
     }
     temp_.clear();
     published_ = true;
@@ -209,7 +213,11 @@ inline void write_file(const std::filesystem::path& target, std::string_view byt
 // commit() or until the caller calls finish() on them.
 class OutputTransaction {
  public:
-  OutputTransaction() = default;
+  // `mode` is atomic or atomic_unsynced (files made durable later by the caller).
+  explicit OutputTransaction(WriteMode mode = WriteMode::atomic) : mode_(mode) {
+    if (mode_ == WriteMode::direct)
+      mvp::detail::fail("OutputTransaction: direct mode cannot publish a set atomically");
+  }
   OutputTransaction(const OutputTransaction&) = delete;
   OutputTransaction& operator=(const OutputTransaction&) = delete;
   ~OutputTransaction() { rollback(); }
@@ -221,7 +229,7 @@ class OutputTransaction {
     for (const AtomicFile& f : files_)
       if (f.target().lexically_normal() == key)
         mvp::detail::fail(target.string(), ": staged twice in one output transaction");
-    return files_.emplace_back(target, WriteMode::atomic);
+    return files_.emplace_back(target, mode_);
   }
 
   void write_file(const std::filesystem::path& target, std::string_view bytes) {
@@ -249,6 +257,7 @@ class OutputTransaction {
   void rollback() noexcept { files_.clear(); }
 
  private:
+  WriteMode mode_ = WriteMode::atomic;
   std::deque<AtomicFile> files_;  // deque: stage() references stay valid as more are staged
 };
 

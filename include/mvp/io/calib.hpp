@@ -5,10 +5,12 @@
 // sensor and ego-pose transforms. Matrices are row-major nested lists. Every transform passes
 // Rigid3's validation; any missing or malformed field throws mvp::Error naming the file and
 // the field path (for example "calib.json: cameras.CAM_FRONT.K[2][2]: expected a number").
-// Needs nlohmann_json (target mvp::io).
+// Hostile input is refused on load: duplicate keys (io/json.hpp), camera names that are not
+// portable names (they become file names: io/file_name.hpp), file paths that are absolute or
+// leave the frame directory, and camera sizes beyond max_camera_pixels. Needs nlohmann_json
+// (target mvp::io).
 #include <cmath>
 #include <cstdint>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -19,8 +21,17 @@
 #include "mvp/core/error.hpp"
 #include "mvp/core/type_list.hpp"
 #include "mvp/core/types.hpp"
+#include "mvp/io/file_name.hpp"
+#include "mvp/io/json.hpp"
+#include "mvp/io/read_file.hpp"
 
 namespace mvp::io {
+
+// Camera images: each side 1..32768 pixels (Camera's limit) and at most 2^26 pixels (64 Mi, for
+// example 8192 x 8192), so that decoding an image or a mask of the camera's size is bounded
+// (2^26 RGB pixels are 192 MiB).
+inline constexpr long long max_camera_side = 32768;
+inline constexpr long long max_camera_pixels = 1LL << 26;
 
 struct CameraCalib {
   std::string name;  // "image_2", "CAM_FRONT", ...
@@ -89,6 +100,13 @@ class JsonReader {
     if (!v.is_string()) fail(path, "expected a string, got " + v.dump());
     return v.get<std::string>();
   }
+  // A file path relative to the frame directory (io/file_name.hpp).
+  std::string relative_path(const Json& v, const std::string& path) const {
+    std::string s = string(v, path);
+    if (const std::string problem = relative_data_path_problem(s); !problem.empty())
+      fail(path, problem);
+    return s;
+  }
   template <int R, int C>
   Eigen::Matrix<double, R, C> matrix(const Json& v, const std::string& path) const {
     if (!v.is_array() || v.size() != R)
@@ -130,19 +148,14 @@ class JsonReader {
 
 // Parses calib.json text; `source` names the file in error messages.
 inline FrameCalib parse_calib_json(const std::string& text, const std::string& source) {
-  detail::Json root;
-  try {
-    root = detail::Json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    mvp::detail::fail(source, ": malformed JSON: ", e.what());
-  }
+  const auto root = parse_json_strict<detail::Json>(text, source);
   const detail::JsonReader rd(source);
   FrameCalib calib;
   if (const auto* ds = rd.optional_member(root, "dataset"))
     calib.dataset = rd.string(*ds, "dataset");
 
   const auto& lidar = rd.member(root, "", "lidar");
-  calib.lidar.file = rd.string(rd.member(lidar, "lidar", "file"), "lidar.file");
+  calib.lidar.file = rd.relative_path(rd.member(lidar, "lidar", "file"), "lidar.file");
   if (const auto* dt = rd.optional_member(lidar, "dtype")) {
     const std::string dtype = rd.string(*dt, "lidar.dtype");
     if (dtype != "float32_le") rd.fail("lidar.dtype", "'" + dtype + "' (only float32_le)");
@@ -168,14 +181,20 @@ inline FrameCalib parse_calib_json(const std::string& text, const std::string& s
   const auto& cams = rd.member(root, "", "cameras");
   if (!cams.is_object() || cams.empty()) rd.fail("cameras", "expected a non-empty object");
   for (const auto& [name, cam] : cams.items()) {
+    if (const std::string problem = portable_name_problem(name); !problem.empty())
+      rd.fail("cameras", "camera name " + problem);
     const std::string p = "cameras." + name;
     CameraCalib c;
     c.name = name;
-    c.file = rd.string(rd.member(cam, p, "file"), p + ".file");
+    c.file = rd.relative_path(rd.member(cam, p, "file"), p + ".file");
     const long long w = rd.integer(rd.member(cam, p, "width"), p + ".width");
     const long long h = rd.integer(rd.member(cam, p, "height"), p + ".height");
-    if (w <= 0 || w > 32768) rd.fail(p + ".width", std::to_string(w) + " (need 1..32768)");
-    if (h <= 0 || h > 32768) rd.fail(p + ".height", std::to_string(h) + " (need 1..32768)");
+    const std::string side = " (need 1.." + std::to_string(max_camera_side) + ")";
+    if (w <= 0 || w > max_camera_side) rd.fail(p + ".width", std::to_string(w) + side);
+    if (h <= 0 || h > max_camera_side) rd.fail(p + ".height", std::to_string(h) + side);
+    if (w * h > max_camera_pixels)
+      rd.fail(p, std::to_string(w) + "x" + std::to_string(h) + " = " + std::to_string(w * h) +
+                     " pixels exceed the limit of " + std::to_string(max_camera_pixels));
     c.size = {static_cast<int>(w), static_cast<int>(h)};
     c.K = rd.matrix<3, 3>(rd.member(cam, p, "K"), p + ".K");
     if (const auto* m = rd.optional_member(cam, "model")) {
@@ -199,11 +218,9 @@ inline FrameCalib parse_calib_json(const std::string& text, const std::string& s
   return calib;
 }
 
+// Reads `path` (a regular file of at most FileLimits::json bytes) and parses it.
 inline FrameCalib read_calib_json(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) mvp::detail::fail(path, ": cannot open calibration file");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return parse_calib_json(text, path);
+  return parse_calib_json(read_file(path, FileLimits::json, "calibration file"), path);
 }
 
 }  // namespace mvp::io

@@ -12,13 +12,16 @@
 //     follow, and the last group's bit 0x10 is its sign. Each group is written as the character
 //     48 + group, so the alphabet is '0' (48) to 'o' (111).
 //
-// InstanceMask stores row runs, so both directions transpose; they go through a bit matrix of
+// InstanceMask stores row runs, so both directions transpose; they go through bit matrices of
 // the mask's bounding box held in a caller-owned CocoRleScratch, which is reused across calls
-// (it allocates only when a box is larger than any before). Cost: O(number of counts + mask
-// pixels + box area / 64), never a full image.
+// (it allocates only when a box is larger than any before). Decoding sets each column's runs as
+// bit ranges of a column-major matrix and transposes it into rows in 64 x 64 tiles (tiles
+// without a pixel are skipped), so its cost is O(number of counts + box area / 64) word
+// operations, never per pixel and never a full image; encoding is O(counts + mask pixels).
 //
 // Errors (negative counts, counts not summing to height * width, characters outside the
-// alphabet, a truncated string, a size that differs from the expected image size) throw
+// alphabet, a truncated string, a size beyond 32768 x 32768 or one that differs from the
+// expected image size) throw
 // mvp::Error; every message starts with the caller's `what` (for example
 // "detections.json: CAM_FRONT[3].segmentation") and names the field.
 #include <algorithm>
@@ -44,9 +47,10 @@ struct CocoRle {
   friend bool operator==(const CocoRle&, const CocoRle&) = default;
 };
 
-// Reusable transposition buffer (a bit matrix of the mask's box).
+// Reusable transposition buffers (bit matrices of the mask's box).
 struct CocoRleScratch {
-  std::vector<std::uint64_t> bits;
+  std::vector<std::uint64_t> bits;     // row-major (encode: column-major)
+  std::vector<std::uint64_t> columns;  // decode: column-major, before the transpose
 };
 
 // The compressed counts string of pycocotools' rleToString.
@@ -69,12 +73,18 @@ inline std::string coco_rle_compress(std::span<const std::int64_t> counts, std::
 }
 
 // Inverse of coco_rle_compress (pycocotools' rleFrString). Throws on characters outside
-// '0'..'o', on a string that ends inside a value, on values beyond 60 bits and on negative
-// counts.
-inline std::vector<std::int64_t> coco_rle_decompress(std::string_view s, std::string_view what) {
+// '0'..'o', on a string that ends inside a value, on values beyond 60 bits, on negative counts
+// and on more than `max_counts` counts (a mask of height * width pixels has at most
+// height * width + 1, so that a long string cannot allocate more than its mask could need).
+inline std::vector<std::int64_t> coco_rle_decompress(
+    std::string_view s, std::string_view what,
+    std::size_t max_counts = std::numeric_limits<std::size_t>::max()) {
   std::vector<std::int64_t> counts;
   std::size_t p = 0;
   while (p < s.size()) {
+    if (counts.size() >= max_counts)
+      mvp::detail::fail(what, ": counts string holds more than ", max_counts,
+                        " counts (height * width + 1)");
     const std::size_t start = p;
     std::uint64_t x = 0;
     int shift = 0;
@@ -107,6 +117,10 @@ inline std::vector<std::int64_t> coco_rle_decompress(std::string_view s, std::st
   return counts;
 }
 
+// Masks are at most as large as the largest camera image (Camera's 32768 x 32768), so that
+// decoding never needs more than 128 MiB of scratch, whatever the counts say.
+inline constexpr int coco_rle_max_side = 32768;
+
 namespace detail {
 
 // Calls f(begin, end) for each maximal run of 1 bits among bits [0, n) of `bits` (bit i is bit
@@ -136,9 +150,41 @@ void for_each_bit_run(const std::uint64_t* bits, std::size_t n, F&& f) {
   }
 }
 
+// Sets bits [begin, end) of the bit string `words` (bit i is bit i % 64 of word i / 64).
+inline void set_bit_range(std::uint64_t* words, std::size_t begin, std::size_t end) {
+  if (begin >= end) return;
+  const std::size_t first = begin / 64, last = (end - 1) / 64;
+  const std::uint64_t head = ~std::uint64_t{0} << (begin % 64);
+  const std::uint64_t tail = ~std::uint64_t{0} >> (63 - (end - 1) % 64);
+  if (first == last) {
+    words[first] |= head & tail;
+    return;
+  }
+  words[first] |= head;
+  for (std::size_t w = first + 1; w < last; ++w) words[w] = ~std::uint64_t{0};
+  words[last] |= tail;
+}
+
+// In-place transpose of a 64 x 64 bit matrix: afterwards bit c of a[r] is what bit r of a[c]
+// was. Six rounds of block swaps (32 x 32 blocks, then 16 x 16 inside them, ... 1 x 1), after
+// Hacker's Delight, section 7-3.
+inline void transpose_64x64(std::uint64_t* a) {
+  std::uint64_t m = 0x00000000FFFFFFFFull;
+  for (unsigned j = 32; j != 0; j >>= 1, m ^= m << j) {
+    for (unsigned k = 0; k < 64; k = ((k | j) + 1) & ~j) {
+      const std::uint64_t t = ((a[k] >> j) ^ a[k | j]) & m;
+      a[k] ^= t << j;
+      a[k | j] ^= t;
+    }
+  }
+}
+
 inline void check_coco_counts(const CocoRle& rle, std::string_view what) {
   if (rle.size.width < 0 || rle.size.height < 0)
     mvp::detail::fail(what, ": size = [", rle.size.height, ", ", rle.size.width, "] is negative");
+  if (rle.size.width > coco_rle_max_side || rle.size.height > coco_rle_max_side)
+    mvp::detail::fail(what, ": size = [", rle.size.height, ", ", rle.size.width,
+                      "] exceeds the largest image, ", coco_rle_max_side, " x ", coco_rle_max_side);
   const auto total = static_cast<std::int64_t>(rle.size.width) * rle.size.height;
   std::int64_t sum = 0;
   for (std::size_t i = 0; i < rle.counts.size(); ++i) {
@@ -184,26 +230,39 @@ inline InstanceMask coco_rle_decode(const CocoRle& rle, std::string_view what,
   if (x1 < 0) return std::move(builder).build();
   const auto box_w = static_cast<std::size_t>(x1 - x0 + 1);
   const auto box_h = static_cast<std::size_t>(y1 - y0 + 1);
-  const std::size_t words = (box_w + 63) / 64;  // per box row
-  scratch.bits.assign(words * box_h, 0);
-  // Pass 2: set the bit of every mask pixel, row-major within the box.
+  const std::size_t col_words = (box_h + 63) / 64;  // per box column, column-major
+  const std::size_t row_words = (box_w + 63) / 64;  // per box row, row-major
+  // Pass 2: each column's runs as bit ranges; columns padded to whole 64-column tiles.
+  scratch.columns.assign(row_words * 64 * col_words, 0);
   pos = 0;
   for (std::size_t i = 0; i < rle.counts.size(); pos += rle.counts[i], ++i) {
     if (i % 2 == 0) continue;
     for (std::int64_t k = pos; k < pos + rle.counts[i];) {
       const std::int64_t x = k / h, y = k % h;
       const std::int64_t y_end = std::min(h, y + (pos + rle.counts[i] - k));
-      const auto bx = static_cast<std::size_t>(x - x0);
-      const std::uint64_t bit = std::uint64_t{1} << (bx % 64);
-      std::uint64_t* word =
-          scratch.bits.data() + static_cast<std::size_t>(y - y0) * words + bx / 64;
-      for (std::int64_t yy = y; yy < y_end; ++yy, word += words) *word |= bit;
+      detail::set_bit_range(scratch.columns.data() + static_cast<std::size_t>(x - x0) * col_words,
+                            static_cast<std::size_t>(y - y0), static_cast<std::size_t>(y_end - y0));
       k += y_end - y;
     }
   }
-  // Pass 3: row runs from the bit rows.
+  // Pass 3: transpose into rows, 64 x 64 tiles at a time (rows padded to whole tiles).
+  scratch.bits.assign(col_words * 64 * row_words, 0);
+  std::uint64_t tile[64];
+  for (std::size_t tx = 0; tx < row_words; ++tx) {
+    for (std::size_t ty = 0; ty < col_words; ++ty) {
+      std::uint64_t any = 0;
+      for (std::size_t c = 0; c < 64; ++c) {
+        tile[c] = scratch.columns[(tx * 64 + c) * col_words + ty];
+        any |= tile[c];
+      }
+      if (any == 0) continue;
+      detail::transpose_64x64(tile);
+      for (std::size_t r = 0; r < 64; ++r) scratch.bits[(ty * 64 + r) * row_words + tx] = tile[r];
+    }
+  }
+  // Pass 4: row runs from the bit rows.
   for (std::size_t r = 0; r < box_h; ++r) {
-    const std::uint64_t* row = scratch.bits.data() + r * words;
+    const std::uint64_t* row = scratch.bits.data() + r * row_words;
     const int y = static_cast<int>(y0) + static_cast<int>(r);
     detail::for_each_bit_run(row, box_w, [&](std::size_t begin, std::size_t end) {
       builder.add_run(y, static_cast<int>(x0) + static_cast<int>(begin),

@@ -4,13 +4,12 @@
 #include <bit>
 #include <cstdint>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "mvp/core/error.hpp"
 #include "mvp/core/point_cloud.hpp"
+#include "mvp/io/read_file.hpp"
 
 namespace mvp::io {
 
@@ -23,31 +22,31 @@ struct LidarCloud {
   }
 };
 
-// Reads `path`. Throws mvp::Error naming the file if it cannot be read, if its size is not a
+// Reads `path` into `cloud`, reusing its storage (a loop over a dataset allocates nothing once
+// the largest sweep has been seen). Throws mvp::Error naming the file if it cannot be read, is
+// not a regular file of at most FileLimits::lidar bytes (read_file.hpp), if its size is not a
 // multiple of 4 * num_fields bytes, or if expected_points >= 0 and the count differs.
-inline LidarCloud read_lidar_bin(const std::string& path, std::size_t num_fields,
-                                 long long expected_points = -1) {
+inline void read_lidar_bin(const std::string& path, std::size_t num_fields, LidarCloud& cloud,
+                           long long expected_points = -1) {
   static_assert(std::endian::native == std::endian::little, "mvp reads little-endian files");
   if (num_fields < 3) mvp::detail::fail(path, ": num_fields = ", num_fields, " (need >= 3)");
-  // A directory opens as a stream whose size reads as 2^63 - 1; name the real problem.
-  if (std::filesystem::is_directory(path))
-    mvp::detail::fail(path, ": is a directory, not a lidar file");
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) mvp::detail::fail(path, ": cannot open lidar file");
-  const std::streamoff bytes = in.tellg();
-  if (bytes < 0) mvp::detail::fail(path, ": cannot determine the file size");
+  RegularFile in(path, FileLimits::lidar, "lidar file");
+  const std::uint64_t bytes = in.size();
   const std::size_t record = 4 * num_fields;
-  if (static_cast<std::size_t>(bytes) % record != 0)
+  if (bytes % record != 0)
     mvp::detail::fail(path, ": size ", bytes, " bytes is not a multiple of ", record,
                       " (4 bytes x ", num_fields, " fields); truncated or wrong num_fields");
-  LidarCloud cloud;
   cloud.num_fields = num_fields;
-  cloud.data.resize(static_cast<std::size_t>(bytes) / 4);
-  in.seekg(0);
-  if (!in.read(reinterpret_cast<char*>(cloud.data.data()), bytes))
-    mvp::detail::fail(path, ": read failed after ", in.gcount(), " of ", bytes, " bytes");
+  cloud.data.resize(static_cast<std::size_t>(bytes / 4));
+  in.read_all(cloud.data.data());
   if (expected_points >= 0 && static_cast<long long>(cloud.size()) != expected_points)
     mvp::detail::fail(path, ": holds ", cloud.size(), " points but num_points = ", expected_points);
+}
+
+inline LidarCloud read_lidar_bin(const std::string& path, std::size_t num_fields,
+                                 long long expected_points = -1) {
+  LidarCloud cloud;
+  read_lidar_bin(path, num_fields, cloud, expected_points);
   return cloud;
 }
 

@@ -20,7 +20,6 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <ranges>
 #include <span>
@@ -31,6 +30,7 @@
 
 #include "mvp/core/error.hpp"
 #include "mvp/io/atomic_file.hpp"
+#include "mvp/io/read_file.hpp"
 
 namespace mvp::io {
 
@@ -121,11 +121,13 @@ inline std::string npy_shape_repr(std::span<const std::size_t> shape) {
 
 }  // namespace detail
 
-// The complete version-1.0 header (magic to '\n') for a C-order array; its size is a multiple
-// of 64. Throws if the header would not fit the 16-bit length field (thousands of dimensions).
-inline std::string npy_header(NpyDtype dtype, std::span<const std::size_t> shape) {
+// The complete version-1.0 header (magic to '\n') for a C-order array of the given descr
+// (npy_descr(dtype) for mvp's element types; "|O" for the pickled object arrays of
+// npy_dict.hpp); its size is a multiple of 64. Throws if the header would not fit the 16-bit
+// length field (thousands of dimensions).
+inline std::string npy_header(std::string_view descr, std::span<const std::size_t> shape) {
   std::string dict = "{'descr': '";
-  dict += npy_descr(dtype);
+  dict += descr;
   dict += "', 'fortran_order': False, 'shape': ";
   dict += detail::npy_shape_repr(shape);
   dict += ", }";
@@ -152,6 +154,10 @@ inline std::string npy_header(NpyDtype dtype, std::span<const std::size_t> shape
   out.append(pad, ' ');
   out += '\n';
   return out;
+}
+
+inline std::string npy_header(NpyDtype dtype, std::span<const std::size_t> shape) {
+  return npy_header(npy_descr(dtype), shape);
 }
 
 // Writes a C-order array of the given shape into an open output file (for example one staged
@@ -367,30 +373,20 @@ struct NpyArray {
   std::vector<T> data;  // C order
 };
 
-namespace detail {
-
-inline std::string read_whole_file(const std::filesystem::path& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) mvp::detail::fail(path.string(), ": cannot open ", what);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) mvp::detail::fail(path.string(), ": read failed");
-  return bytes;
-}
-
-}  // namespace detail
-
-inline NpyHeader read_npy_header(const std::filesystem::path& path) {
-  const std::string bytes = detail::read_whole_file(path, ".npy file");
+// The readers take regular files of at most `max_bytes` bytes (read_file.hpp).
+inline NpyHeader read_npy_header(const std::filesystem::path& path,
+                                 std::uint64_t max_bytes = FileLimits::npy) {
+  const std::string bytes = read_file(path, max_bytes, ".npy file");
   return parse_npy_header(bytes, bytes.size(), path.string());
 }
 
-// Reads `path`; its descr must match T exactly (no conversion).
+// The array in `bytes` (a whole .npy file); its descr must match T exactly (no conversion).
+// `source` names the file in errors.
 template <NpyElement T>
-NpyArray<T> read_npy(const std::filesystem::path& path) {
-  const std::string bytes = detail::read_whole_file(path, ".npy file");
-  const NpyHeader h = parse_npy_header(bytes, bytes.size(), path.string());
+NpyArray<T> parse_npy(std::string_view bytes, const std::string& source) {
+  const NpyHeader h = parse_npy_header(bytes, bytes.size(), source);
   if (h.dtype != NpyDtypeOf<T>::value)
-    mvp::detail::fail(path.string(), ": npy descr: '", npy_descr(h.dtype), "', expected '",
+    mvp::detail::fail(source, ": npy descr: '", npy_descr(h.dtype), "', expected '",
                       npy_descr(NpyDtypeOf<T>::value), "'");
   NpyArray<T> a;
   a.shape = h.shape;
@@ -398,6 +394,12 @@ NpyArray<T> read_npy(const std::filesystem::path& path) {
   if (!a.data.empty())
     std::memcpy(a.data.data(), bytes.data() + h.data_offset, a.data.size() * sizeof(T));
   return a;
+}
+
+// Reads `path` (see parse_npy).
+template <NpyElement T>
+NpyArray<T> read_npy(const std::filesystem::path& path, std::uint64_t max_bytes = FileLimits::npy) {
+  return parse_npy<T>(read_file(path, max_bytes, ".npy file"), path.string());
 }
 
 }  // namespace mvp::io

@@ -2,8 +2,11 @@
 // Synthetic 2D detections from a rendered label image: one mvp::Detection per object that is
 // visible in the camera (label image region of at least min_mask_pixels pixels), with
 //   mask   exactly the object's label region (built in one pass over the image by
-//          mvp::masks_from_label_image), optionally grown by mask_dilation_px pixels
-//          (dilate_mask) to imitate a segmentation that bleeds over the object's outline;
+//          mvp::masks_from_label_image), then optionally, in this order, grown by
+//          mask_dilation_px pixels (dilate_mask: a segmentation that bleeds over the object's
+//          outline), shrunk by mask_erosion_px pixels (erode_mask: one that misses its rim) and
+//          moved by mask_shift_px (shift_mask: one misaligned with the image, as a calibration
+//          or timing error would); an object whose mask ends up empty is not detected;
 //   score  0.3 + 0.6 (1 - exp(-visible_pixels / 3000)) + 0.1 u, strictly inside (0.3, 1.0):
 //          larger and nearer objects score higher, u ~ U[0, 1) from
 //          SplitMix64::stream(seed, object id, 16 + camera) so a score depends only on the
@@ -27,15 +30,29 @@
 
 namespace mvp::sim {
 
+// A whole-pixel image offset (right, down), pixels.
+struct PixelShift {
+  int dx = 0, dy = 0;
+  friend bool operator==(const PixelShift&, const PixelShift&) = default;
+};
+
 struct DetectionConfig {
   int min_mask_pixels = 20;  // objects with fewer visible pixels are not detected
   int mask_dilation_px = 0;  // Chebyshev radius of the mask growth, pixels
+  int mask_erosion_px = 0;   // Chebyshev radius of the mask shrinking, pixels
+  PixelShift mask_shift_px;  // offset of every mask, pixels (after growth and shrinking)
 
   void validate() const {
     if (min_mask_pixels < 1)
       mvp::detail::fail("DetectionConfig: min_mask_pixels = ", min_mask_pixels, " (need >= 1)");
     if (mask_dilation_px < 0 || mask_dilation_px > 64)
       mvp::detail::fail("DetectionConfig: mask_dilation_px = ", mask_dilation_px, " (need 0..64)");
+    if (mask_erosion_px < 0 || mask_erosion_px > 64)
+      mvp::detail::fail("DetectionConfig: mask_erosion_px = ", mask_erosion_px, " (need 0..64)");
+    for (const int d : {mask_shift_px.dx, mask_shift_px.dy})
+      if (d < -64 || d > 64)
+        mvp::detail::fail("DetectionConfig: mask_shift_px = (", mask_shift_px.dx, ", ",
+                          mask_shift_px.dy, ") (each in -64..64)");
   }
 };
 
@@ -78,6 +95,63 @@ inline InstanceMask dilate_mask(const InstanceMask& mask, int radius) {
   return std::move(out).build();
 }
 
+// The mask shrunk by `radius` pixels in the Chebyshev metric: the pixels whose whole
+// (2r+1) x (2r+1) square lies in the mask. Pixels beyond the image edge count as mask pixels
+// (OpenCV's default border for erosion): an object cut by the image edge is not eaten from it.
+inline InstanceMask erode_mask(const InstanceMask& mask, int radius) {
+  if (radius < 0) mvp::detail::fail("erode_mask: radius = ", radius, " (need >= 0)");
+  if (radius == 0 || mask.empty()) return mask;
+  const ImageSize size = mask.image_size();
+  const PixelBox b = mask.box();
+  MaskBuilder out(size);
+  // Row y keeps the intersection of the runs of rows y - r .. y + r (rows beyond the image
+  // edge do not constrain), each run shrunk by r at ends that are not the image edge.
+  std::vector<PixelRun> cur, next;
+  const auto shrink = [&](const PixelRun& r) {
+    return PixelRun{r.x_begin == 0 ? 0 : r.x_begin + radius,
+                    r.x_end == size.width ? size.width : r.x_end - radius};
+  };
+  for (int y = b.y0; y < b.y1; ++y) {
+    cur.clear();
+    cur.push_back({0, size.width});
+    for (int ys = y - radius; ys <= y + radius && !cur.empty(); ++ys) {
+      if (ys < 0 || ys >= size.height) continue;
+      next.clear();
+      std::size_t i = 0;
+      for (const PixelRun& raw : mask.row_runs(ys)) {  // both lists ascend: one merge pass
+        const PixelRun r = shrink(raw);
+        if (r.x_begin >= r.x_end) continue;
+        while (i < cur.size() && cur[i].x_end <= r.x_begin) ++i;
+        for (std::size_t j = i; j < cur.size() && cur[j].x_begin < r.x_end; ++j) {
+          const PixelRun o{std::max(cur[j].x_begin, r.x_begin), std::min(cur[j].x_end, r.x_end)};
+          if (o.x_begin < o.x_end) next.push_back(o);
+        }
+      }
+      std::swap(cur, next);
+    }
+    for (const PixelRun& r : cur) out.add_run(y, r.x_begin, r.x_end);
+  }
+  return std::move(out).build();
+}
+
+// The mask moved by `shift` pixels, clipped to the image.
+inline InstanceMask shift_mask(const InstanceMask& mask, PixelShift shift) {
+  if (shift == PixelShift{} || mask.empty()) return mask;
+  const ImageSize size = mask.image_size();
+  MaskBuilder out(size);
+  const PixelBox b = mask.box();
+  for (int y = b.y0; y < b.y1; ++y) {
+    const int yo = y + shift.dy;
+    if (yo < 0 || yo >= size.height) continue;
+    for (const PixelRun& r : mask.row_runs(y)) {
+      const int x0 = std::max(0, r.x_begin + shift.dx),
+                x1 = std::min(size.width, r.x_end + shift.dx);
+      if (x0 < x1) out.add_run(yo, x0, x1);
+    }
+  }
+  return std::move(out).build();
+}
+
 inline float synthetic_score(std::size_t visible_pixels, std::uint64_t seed, int camera,
                              std::int32_t object_id) {
   SplitMix64 rng = SplitMix64::stream(seed, static_cast<std::uint64_t>(object_id),
@@ -106,9 +180,12 @@ inline void detect_objects(const Image<std::uint16_t>& labels, int camera,
                         " objects");
     const std::size_t visible = m.mask.num_pixels();
     if (visible < static_cast<std::size_t>(config.min_mask_pixels)) continue;
+    InstanceMask mask =
+        shift_mask(erode_mask(dilate_mask(m.mask, config.mask_dilation_px), config.mask_erosion_px),
+                   config.mask_shift_px);
+    if (mask.empty()) continue;
     dets.push_back({camera, object_class[static_cast<std::size_t>(object_id)],
-                    synthetic_score(visible, seed, camera, object_id),
-                    dilate_mask(m.mask, config.mask_dilation_px)});
+                    synthetic_score(visible, seed, camera, object_id), std::move(mask)});
     info.push_back({object_id, visible});
   }
   std::vector<std::size_t> order(dets.size());

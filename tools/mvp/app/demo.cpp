@@ -13,6 +13,7 @@ namespace mvp::tools {
 int run_demo(const DemoRunOptions& o) {
   const PipelineOptions& po = o.pipeline;
   validate(po);
+  io::OutputSet set = open_output_set(o.out_dir);
   DemoOptions dopt;
   dopt.seed = po.seed;
   dopt.mask_dilation_px = o.mask_dilation_px;
@@ -22,23 +23,23 @@ int run_demo(const DemoRunOptions& o) {
   const double scene_s = seconds_since(t_load);
   PipelineResult result;
   run_pipeline(po, demo.cloud_view(), demo.cameras, demo.detections, nullptr, result);
-  const DepthErrorStats exact = exact_depth_error(demo, po.depth, po.seed);
+  const DepthErrorStats exact = exact_depth_error(demo, po);
 
   const auto t_write = std::chrono::steady_clock::now();
-  const bool created = prepare_output_dir(o.out_dir);
-  try {
-    io::OutputTransaction tx;
+  {
     const PointCloudView cloud = demo.cloud_view();
-    stage_point_arrays(tx, o.out_dir, result.out, cloud, cloud.num_fields());
+    stage_point_arrays(set.files(), set.staging_dir(), result.out, cloud, cloud.num_fields());
     const ClassList classes;
     PictureInputs pics{{},      demo.calib, cloud,     demo.cameras, demo.detections,
                        classes, result.out, demo.boxes};
     PictureOptions picture_options;
     picture_options.bev_up = BevUp::plus_y;  // the scene's lidar frame is nuScenes-like: y forward
-    stage_pictures(tx, o.out_dir, pics, picture_options);
+    stage_pictures(set.files(), set.staging_dir(), pics, picture_options);
     OrderedJson params = {{"command", "demo"},
                           {"scene_seed", dopt.seed},
                           {"mask_dilation_px", dopt.mask_dilation_px},
+                          {"mask_border_px", po.mask_border_px ? OrderedJson(*po.mask_border_px)
+                                                               : OrderedJson(nullptr)},
                           {"points_per_mask", po.points_per_mask},
                           {"pad", po.pad},
                           {"seed", po.seed},
@@ -53,14 +54,8 @@ int run_demo(const DemoRunOptions& o) {
         {"within_0_1m", exact.within_01}, {"within_0_5m", exact.within_05}};
     summary["timings_s"] = {
         {"scene", scene_s}, {"generate", result.seconds}, {"write", seconds_since(t_write)}};
-    tx.write_file(o.out_dir / "summary.json", summary.dump(1) + "\n");
-    tx.commit();
-  } catch (...) {
-    if (created) {
-      std::error_code ec;
-      std::filesystem::remove(o.out_dir, ec);
-    }
-    throw;
+    set.write_file("summary.json", summary.dump(1) + "\n");
+    set.commit();
   }
   std::printf(
       "mvp demo: %zu lidar points, %zu masks in %zu cameras -> %zu virtual points (%s), "

@@ -11,6 +11,8 @@ DemoScene make_demo_scene(const DemoOptions& options) {
   sim::SceneConfig config;
   config.seed = options.seed;
   config.detection.mask_dilation_px = options.mask_dilation_px;
+  config.detection.mask_erosion_px = options.mask_erosion_px;
+  config.detection.mask_shift_px = options.mask_shift_px;
   DemoScene d{sim::make_scene<float>(config), {}, {}, {}, {}, {}, {}};
   for (const auto& c : d.scene.cameras) d.cameras.emplace_back(c.model, c.cam_from_lidar, c.size);
   d.detections = d.scene.detections;
@@ -59,13 +61,16 @@ DemoScene make_demo_scene(const DemoOptions& options) {
   return d;
 }
 
-DepthErrorStats exact_depth_error(const DemoScene& demo, const std::string& strategy,
-                                  std::uint64_t seed) {
-  PipelineOptions po;
-  po.depth = strategy;
-  po.seed = seed;
+std::vector<const Box3*> DemoScene::detection_boxes() const {
+  std::vector<const Box3*> out;
+  for (const sim::DetectionTruth& t : scene.detection_truth)
+    out.push_back(t.object_id >= 0 ? &boxes[std::size_t(t.object_id)] : nullptr);
+  return out;
+}
+
+DepthErrorStats exact_depth_error(const DemoScene& demo, const PipelineOptions& options) {
   PipelineResult r;
-  run_pipeline(po, demo.cloud_view(), demo.cameras, demo.detections, nullptr, r);
+  run_pipeline(options, demo.cloud_view(), demo.cameras, demo.detections, nullptr, r);
   std::vector<double> errors;
   errors.reserve(r.out.virtual_points.size());
   for (const auto& vp : r.out.virtual_points) {

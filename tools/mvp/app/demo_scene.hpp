@@ -14,7 +14,9 @@ namespace mvp::tools {
 
 struct DemoOptions {
   std::uint64_t seed = 0;
-  int mask_dilation_px = 0;  // grow the exact masks to imitate segmentation that bleeds
+  int mask_dilation_px = 0;       // grow the exact masks to imitate segmentation that bleeds
+  int mask_erosion_px = 0;        // then shrink them (segmentation that misses the rim)
+  sim::PixelShift mask_shift_px;  // then move them (misaligned segmentation), pixels
 };
 
 struct DemoScene {
@@ -23,16 +25,17 @@ struct DemoScene {
   std::vector<Detection> detections;
   std::vector<DetectionSource> sources;
   std::vector<EvalObject> objects;  // points by the object each lidar ray hit
-  std::vector<Box3> boxes;          // lidar frame, for pictures
+  std::vector<Box3> boxes;          // lidar frame, one per object (box id = object id)
   io::FrameCalib calib;             // camera names and sizes (no image files)
   PointCloudView cloud_view() const { return scene.cloud(); }
+  // Per detection, its object's box.
+  std::vector<const Box3*> detection_boxes() const;
 };
 
 DemoScene make_demo_scene(const DemoOptions& options);
 
-// Error of the camera depth of virtual points (ordinary uniform sampling, 50 per mask, seed)
-// against the scene's exact depth at their pixels.
-DepthErrorStats exact_depth_error(const DemoScene& demo, const std::string& strategy,
-                                  std::uint64_t seed);
+// Error of the camera depth of virtual points (generated with `options`: by default uniform
+// sampling, 50 per mask) against the scene's exact depth at their pixels.
+DepthErrorStats exact_depth_error(const DemoScene& demo, const PipelineOptions& options);
 
 }  // namespace mvp::tools

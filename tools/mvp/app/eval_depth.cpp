@@ -10,7 +10,6 @@
 #include "mvp/core/random.hpp"
 
 namespace mvp::tools {
-namespace {
 
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -20,6 +19,8 @@ double median_of(std::vector<double> v) {
   if (v.size() % 2 == 1) return hi;
   return (*std::max_element(v.begin(), v.begin() + static_cast<long>(mid)) + hi) / 2;
 }
+
+namespace {
 
 // Mean over a of the distance to the nearest b (brute force: objects hold < 10^4 points).
 double directed_mean(const std::vector<Vec3f>& a, const std::vector<Vec3f>& b) {
@@ -155,9 +156,7 @@ EvalReport evaluate_hidden_points(const PointCloudView& cloud, std::span<const R
     for (const int d : objects[o].detections) object_of[std::size_t(d)] = int(o);
 
   for (const std::string& name : st.strategies) {
-    PipelineOptions po;
-    po.depth = name;
-    po.seed = st.seed;
+    const PipelineOptions po = st.pipeline(name);
     PipelineResult r;
     run_pipeline(po, reduced, cameras, detections, &given, r);
     StrategyScore score;

@@ -12,6 +12,7 @@
 // its continuous projection. Besides the chamfer distance, every virtual point is compared
 // with the hidden point it was sampled from: the camera-depth error |z_virtual - z_hidden|.
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -34,6 +35,16 @@ struct EvalSettings {
   std::uint64_t seed = 0;
   double hide_fraction = 0.8;
   std::size_t min_points = 15;
+  std::optional<int> mask_border_px =
+      std::nullopt;  // the strategies' option (unset: their default)
+  // The options every evaluation runs a strategy with.
+  PipelineOptions pipeline(const std::string& strategy) const {
+    PipelineOptions po;
+    po.depth = strategy;
+    po.seed = seed;
+    po.mask_border_px = mask_border_px;
+    return po;
+  }
 };
 
 struct DepthErrorStats {
@@ -43,6 +54,8 @@ struct DepthErrorStats {
 };
 
 DepthErrorStats depth_error_stats(std::vector<double> abs_errors);
+// The median (the mean of the two middle values for an even count; 0 for none).
+double median_of(std::vector<double> values);
 
 struct StrategyScore {
   std::string strategy;

@@ -1,18 +1,23 @@
 #pragma once
 // `mvp eval-depth` as a typed entry point (the argv front-end is cli/eval_depth.cpp).
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <vector>
 
 #include "app/eval_depth.hpp"
 #include "app/frame.hpp"
+#include "mvp/sim/detections.hpp"
 
 namespace mvp::tools {
 
 struct EvaluateOptions {
   std::optional<std::filesystem::path> frame_dir;  // a frame with boxes.txt, or ...
   bool demo = false;                               // ... the synthetic scene (exactly one)
-  int mask_dilation_px = 0;                        // with demo: grow the exact masks
+  std::uint64_t scene_seed = 0;                    // with demo: the scene's seed
+  int mask_dilation_px = 0;                        // with demo: grow the exact masks,
+  int mask_erosion_px = 0;                         // then shrink them,
+  sim::PixelShift mask_shift_px;                   // then move them
   EvalSettings settings;
   std::optional<std::filesystem::path> out;  // also write the report as JSON
 };
@@ -21,7 +26,9 @@ struct EvaluateOptions {
 // data/README.md) and its derived masks (matched by box id).
 std::vector<EvalObject> frame_objects(const Frame& frame, const DetectionSet& set);
 
-// Runs the evaluation and prints the report; returns the exit code.
+// Runs the evaluations (the hidden-points protocol, the distance of virtual points to their
+// object's box, and on the demo the error against exact depth), prints the report; returns the
+// exit code.
 int run_eval_depth(const EvaluateOptions& options);
 
 }  // namespace mvp::tools

@@ -1,33 +1,49 @@
 #include "app/frame.hpp"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numeric>
-#include <set>
 #include <sstream>
 
 #include "app/image_io.hpp"
+#include "app/mask_table.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/mask_builders.hpp"
 #include "mvp/io/coco_rle.hpp"
+#include "mvp/io/coco_rle_json.hpp"
+#include "mvp/io/json.hpp"
+#include "mvp/io/read_file.hpp"
 
 namespace mvp::tools {
 
+namespace {
+// The point in the box's local frame (x along the heading, z up, origin at the centre).
+Eigen::Vector3d box_local(const Box3& b, double px, double py, double pz) {
+  const double dx = px - b.x, dy = py - b.y, dz = pz - b.z;
+  const double c = std::cos(b.yaw), s = std::sin(b.yaw);
+  return {dx * c + dy * s, -dx * s + dy * c, dz};
+}
+}  // namespace
+
 bool Box3::contains(double px, double py, double pz) const {
-  const double dx = px - x, dy = py - y, dz = pz - z;
-  const double c = std::cos(yaw), s = std::sin(yaw);
-  const double lx = dx * c + dy * s, ly = -dx * s + dy * c;
-  return std::abs(lx) <= l / 2 && std::abs(ly) <= w / 2 && std::abs(dz) <= h / 2;
+  const Eigen::Vector3d p = box_local(*this, px, py, pz);
+  return std::abs(p.x()) <= l / 2 && std::abs(p.y()) <= w / 2 && std::abs(p.z()) <= h / 2;
+}
+
+double Box3::distance(double px, double py, double pz) const {
+  const Eigen::Vector3d p = box_local(*this, px, py, pz);
+  // Per axis, how far the point lies beyond the face (0 between the two faces).
+  const Eigen::Vector3d beyond = (p.cwiseAbs() - Eigen::Vector3d(l / 2, w / 2, h / 2)).cwiseMax(0);
+  return beyond.norm();
 }
 
 namespace {
 
 std::vector<Box3> read_boxes(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) detail::fail(path.string(), ": cannot open");
+  std::istringstream in(io::read_file(path, io::FileLimits::text, "boxes file"));
   std::vector<Box3> boxes;
   std::string line;
   for (int line_no = 1; std::getline(in, line); ++line_no) {
@@ -46,7 +62,8 @@ std::vector<Box3> read_boxes(const std::filesystem::path& path) {
   return boxes;
 }
 
-// Sorts a detection set by camera, then descending score, keeping file order among equals.
+}  // namespace
+
 void order_detections(DetectionSet& set) {
   std::vector<std::size_t> idx(set.detections.size());
   std::iota(idx.begin(), idx.end(), std::size_t{0});
@@ -66,6 +83,8 @@ void order_detections(DetectionSet& set) {
   }
   set = std::move(sorted);
 }
+
+namespace {
 
 void note_skipped_class(DetectionSet& set, const std::string& name) {
   set.skipped_unknown_class++;
@@ -109,30 +128,23 @@ DetectionSet load_derived_masks(const Frame& frame, const ClassList& classes, fl
     const io::CameraCalib& cam = frame.calib.cameras[c];
     const auto png = frame.dir / "masks_derived" / (cam.name + ".png");
     const auto txt = frame.dir / "masks_derived" / (cam.name + ".txt");
-    const Image16 labels = read_label_image(png);
-    if (labels.size() != cam.size)
-      detail::fail(png.string(), ": mask image is ", labels.width, "x", labels.height, ", camera ",
-                   cam.name, " is ", cam.size.width, "x", cam.size.height);
+    // The header first: a mask of the wrong size is refused before it is decoded.
+    const EncodedImage encoded = read_encoded_image(png);
+    if (encoded.info.size() != cam.size)
+      detail::fail(png.string(), ": mask image is ", encoded.info.width, "x", encoded.info.height,
+                   ", camera ", cam.name, " is ", cam.size.width, "x", cam.size.height);
+    const Image16 labels = decode_label_image(encoded);
     auto masks = masks_from_label_image(labels.pixels.data(), labels.size(),
                                         static_cast<std::size_t>(labels.width));
     std::map<std::uint32_t, std::size_t> by_label;
     for (std::size_t i = 0; i < masks.size(); ++i) by_label[masks[i].label] = i;
 
-    std::ifstream in(txt);
-    if (!in) detail::fail(txt.string(), ": cannot open");
-    std::string line;
-    std::set<std::uint32_t> seen;
-    for (int line_no = 1; std::getline(in, line); ++line_no) {
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream is(line);
-      long long value = 0, box = 0, pixels = 0;
-      std::string cls;
-      if (!(is >> value >> box >> cls >> pixels))
-        detail::fail(txt.string(), ":", line_no,
-                     ": expected 'mask_value box_id class visible_pixels ...'");
-      if (value <= 0 || value > 65535 || !seen.insert(std::uint32_t(value)).second)
-        detail::fail(txt.string(), ":", line_no, ": mask_value ", value,
-                     " (must be 1..65535 and unique)");
+    const auto rows =
+        parse_mask_table(io::read_file(txt, io::FileLimits::text, "mask table"), txt.string());
+    for (const MaskTableRow& row : rows) {
+      const int line_no = row.line;
+      const long long value = row.mask_value, box = row.box_id, pixels = row.visible_pixels;
+      const std::string& cls = row.class_name;
       const auto it = by_label.find(std::uint32_t(value));
       const std::size_t have = it == by_label.end() ? 0 : masks[it->second].mask.num_pixels();
       if (static_cast<long long>(have) != pixels)
@@ -161,16 +173,80 @@ DetectionSet load_derived_masks(const Frame& frame, const ClassList& classes, fl
   return set;
 }
 
+namespace {
+
+// One detection entry whose camera is known: score, class and mask, then the drop rules.
+void append_coco_entry(const nlohmann::json& e, const std::string& where, int camera,
+                       ImageSize size, const ClassList& classes, float min_score, DetectionSet& set,
+                       io::CocoRleScratch& scratch) {
+  // Score.
+  if (!e.contains("score") || !e["score"].is_number())
+    detail::fail(where, ".score: expected a number");
+  const double score = e["score"].get<double>();
+  if (!std::isfinite(score)) detail::fail(where, ".score: not finite");
+  // Class.
+  std::optional<int> class_id;
+  std::string class_name;
+  if (e.contains("category_id")) {
+    if (!e["category_id"].is_number_integer())
+      detail::fail(where, ".category_id: expected an integer");
+    const long long id = e["category_id"].get<long long>();
+    if (id < 0 || id >= classes.size())
+      detail::fail(where, ".category_id: ", id, " outside the class list [0, ", classes.size(),
+                   ")");
+    class_id = static_cast<int>(id);
+    class_name = classes.name(*class_id);
+  } else {
+    const char* key = e.contains("category") ? "category" : "class_name";
+    if (!e.contains(key) || !e[key].is_string())
+      detail::fail(where, ": needs 'category_id' or a class name in 'category' / 'class_name'");
+    class_name = e[key].get<std::string>();
+    class_id = map_class(class_name, classes);
+  }
+  // Mask.
+  if (!e.contains("segmentation")) detail::fail(where, ".segmentation: missing");
+  const std::string sw = where + ".segmentation";
+  const io::CocoRle rle = io::coco_rle_from_json(e["segmentation"], sw);
+  InstanceMask mask = io::coco_rle_decode(rle, size, sw, scratch);
+  if (score < min_score) {
+    set.skipped_low_score++;
+    return;
+  }
+  if (!class_id) {
+    note_skipped_class(set, class_name);
+    return;
+  }
+  if (mask.empty()) {
+    set.skipped_empty++;
+    return;
+  }
+  Detection d;
+  d.camera = camera;
+  d.class_id = *class_id;
+  d.score = static_cast<float>(score);
+  d.mask = std::move(mask);
+  set.detections.push_back(std::move(d));
+  set.sources.push_back({where, -1, class_name});
+}
+
+}  // namespace
+
+void append_coco_entries(const nlohmann::json& list, const std::string& label, int camera,
+                         ImageSize size, const ClassList& classes, float min_score,
+                         DetectionSet& set, io::CocoRleScratch& scratch) {
+  if (!list.is_array()) detail::fail(label, ": expected a JSON list of detections");
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const nlohmann::json& e = list[i];
+    const std::string where = detail::concat(label, "[", i, "]");
+    if (!e.is_object()) detail::fail(where, ": expected an object");
+    append_coco_entry(e, where, camera, size, classes, min_score, set, scratch);
+  }
+}
+
 DetectionSet load_coco_detections(const std::filesystem::path& path, const Frame& frame,
                                   const ClassList& classes, float min_score) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) detail::fail(path.string(), ": cannot open detections file");
-  nlohmann::json root;
-  try {
-    in >> root;
-  } catch (const nlohmann::json::exception& e) {
-    detail::fail(path.string(), ": malformed JSON: ", e.what());
-  }
+  const auto root = io::parse_json_strict<nlohmann::json>(
+      io::read_file(path, io::FileLimits::json, "detections file"), path.string());
   if (!root.is_array()) detail::fail(path.string(), ": expected a JSON list of detections");
   DetectionSet set;
   io::CocoRleScratch scratch;
@@ -183,6 +259,8 @@ DetectionSet load_coco_detections(const std::filesystem::path& path, const Frame
     if (e.contains("camera")) {
       if (!e["camera"].is_string()) detail::fail(where, ".camera: expected a string");
       const std::string name = e["camera"];
+      if (const std::string problem = io::portable_name_problem(name); !problem.empty())
+        detail::fail(where, ".camera: ", problem);
       for (std::size_t c = 0; c < frame.calib.cameras.size(); ++c)
         if (frame.calib.cameras[c].name == name) camera = static_cast<int>(c);
       if (camera < 0) detail::fail(where, ".camera: unknown camera '", name, "'");
@@ -196,72 +274,8 @@ DetectionSet load_coco_detections(const std::filesystem::path& path, const Frame
     } else {
       detail::fail(where, ": needs 'camera' or 'file_name'");
     }
-    // Score.
-    if (!e.contains("score") || !e["score"].is_number())
-      detail::fail(where, ".score: expected a number");
-    const double score = e["score"].get<double>();
-    if (!std::isfinite(score)) detail::fail(where, ".score: not finite");
-    // Class.
-    std::optional<int> class_id;
-    std::string class_name;
-    if (e.contains("category_id")) {
-      if (!e["category_id"].is_number_integer())
-        detail::fail(where, ".category_id: expected an integer");
-      const long long id = e["category_id"].get<long long>();
-      if (id < 0 || id >= classes.size())
-        detail::fail(where, ".category_id: ", id, " outside the class list [0, ", classes.size(),
-                     ")");
-      class_id = static_cast<int>(id);
-      class_name = classes.name(*class_id);
-    } else {
-      const char* key = e.contains("category") ? "category" : "class_name";
-      if (!e.contains(key) || !e[key].is_string())
-        detail::fail(where, ": needs 'category_id' or a class name in 'category' / 'class_name'");
-      class_name = e[key].get<std::string>();
-      class_id = map_class(class_name, classes);
-    }
-    // Mask.
-    if (!e.contains("segmentation") || !e["segmentation"].is_object())
-      detail::fail(where, ".segmentation: expected {\"size\": [h, w], \"counts\": ...}");
-    const nlohmann::json& seg = e["segmentation"];
-    const std::string sw = where + ".segmentation";
-    if (!seg.contains("size") || !seg["size"].is_array() || seg["size"].size() != 2 ||
-        !seg["size"][0].is_number_integer() || !seg["size"][1].is_number_integer())
-      detail::fail(sw, ".size: expected [height, width]");
-    io::CocoRle rle;
-    rle.size = {seg["size"][1].get<int>(), seg["size"][0].get<int>()};
-    if (!seg.contains("counts")) detail::fail(sw, ".counts: missing");
-    if (seg["counts"].is_string()) {
-      rle.counts = io::coco_rle_decompress(seg["counts"].get<std::string>(), sw + ".counts");
-    } else if (seg["counts"].is_array()) {
-      for (const auto& v : seg["counts"]) {
-        if (!v.is_number_integer()) detail::fail(sw, ".counts: expected integers");
-        rle.counts.push_back(v.get<std::int64_t>());
-      }
-    } else {
-      detail::fail(sw, ".counts: expected a string or a list of integers");
-    }
-    const auto& cam = frame.calib.cameras[static_cast<std::size_t>(camera)];
-    InstanceMask mask = io::coco_rle_decode(rle, cam.size, sw, scratch);
-    if (score < min_score) {
-      set.skipped_low_score++;
-      continue;
-    }
-    if (!class_id) {
-      note_skipped_class(set, class_name);
-      continue;
-    }
-    if (mask.empty()) {
-      set.skipped_empty++;
-      continue;
-    }
-    Detection d;
-    d.camera = camera;
-    d.class_id = *class_id;
-    d.score = static_cast<float>(score);
-    d.mask = std::move(mask);
-    set.detections.push_back(std::move(d));
-    set.sources.push_back({where, -1, class_name});
+    append_coco_entry(e, where, camera, frame.calib.cameras[static_cast<std::size_t>(camera)].size,
+                      classes, min_score, set, scratch);
   }
   order_detections(set);
   return set;

@@ -15,6 +15,7 @@
 #include "mvp/camera/pinhole.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/io/calib.hpp"
+#include "mvp/io/coco_rle.hpp"
 #include "mvp/io/lidar_bin.hpp"
 
 namespace mvp::tools {
@@ -27,6 +28,8 @@ struct Box3 {
   double x = 0, y = 0, z = 0, l = 0, w = 0, h = 0, yaw = 0;
   long long num_lidar_pts = -1;
   bool contains(double px, double py, double pz) const;  // the README's inclusive test
+  // Euclidean distance (metres) from the point to the box, 0 inside it or on its surface.
+  double distance(double px, double py, double pz) const;
 };
 
 struct Frame {
@@ -117,5 +120,18 @@ DetectionSet load_derived_masks(const Frame& frame, const ClassList& classes, fl
 // then by descending score (stable), the order the reference's FirstOwner rule expects.
 DetectionSet load_coco_detections(const std::filesystem::path& path, const Frame& frame,
                                   const ClassList& classes, float min_score = 0.0f);
+
+// The entries of one image's COCO-style results (a parsed JSON list, as detectron2 writes them
+// per image), all of camera `camera` with image size `size`: read as load_coco_detections
+// reads its entries, except that the camera comes from the caller (the dataset runner knows it
+// from the file's path; an entry's own "camera" or "file_name" is not consulted). `label`
+// names the file in errors. Appends to `set` unordered; call order_detections at the end.
+void append_coco_entries(const nlohmann::json& list, const std::string& label, int camera,
+                         ImageSize size, const ClassList& classes, float min_score,
+                         DetectionSet& set, io::CocoRleScratch& scratch);
+
+// Sorts a set by camera, then descending score, keeping file order among equals (the order
+// the reference's FirstOwner rule expects).
+void order_detections(DetectionSet& set);
 
 }  // namespace mvp::tools

@@ -5,27 +5,15 @@
 #include <stb_image.h>
 #include <zlib.h>
 
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <memory>
 #include <string>
 
 #include "mvp/core/error.hpp"
+#include "mvp/io/read_file.hpp"
 
 namespace mvp::tools {
 namespace {
-
-std::string read_bytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) mvp::detail::fail(path.string(), ": cannot open image file");
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) mvp::detail::fail(path.string(), ": read failed");
-  if (bytes.empty()) mvp::detail::fail(path.string(), ": image file is empty");
-  if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
-    mvp::detail::fail(path.string(), ": image file of ", bytes.size(), " bytes is too large");
-  return bytes;
-}
 
 const stbi_uc* as_stb(const std::string& bytes) {
   return reinterpret_cast<const stbi_uc*>(bytes.data());
@@ -48,34 +36,29 @@ struct StbFree {
 };
 
 template <class Image, class Load>
-Image decode(const std::filesystem::path& path, const std::string& bytes, int channels,
-             Load&& load_fn) {
-  check_requested_channels(path, channels);
+Image decode(const EncodedImage& e, int channels, Load&& load_fn) {
+  check_requested_channels(e.path, channels);
+  const auto pixels = std::uint64_t(e.info.width) * std::uint64_t(e.info.height);
+  if (pixels > max_image_pixels)
+    mvp::detail::fail(e.path.string(), ": image of ", e.info.width, "x", e.info.height,
+                      " pixels exceeds the limit of ", max_image_pixels, " pixels");
   int w = 0, h = 0, stored = 0;
   using Pixel = typename decltype(Image::pixels)::value_type;
   const std::unique_ptr<Pixel, StbFree> data(
-      load_fn(as_stb(bytes), static_cast<int>(bytes.size()), &w, &h, &stored, channels));
-  if (!data) fail_decode(path);
+      load_fn(as_stb(e.bytes), static_cast<int>(e.bytes.size()), &w, &h, &stored, channels));
+  if (!data) fail_decode(e.path);
   Image img;
   img.width = w;
   img.height = h;
   img.channels = channels == 0 ? stored : channels;
-  if (w <= 0 || h <= 0 || img.channels < 1 || img.channels > 4)
-    mvp::detail::fail(path.string(), ": decoded ", w, "x", h, " image with ", img.channels,
-                      " channels");
+  // The header was checked before decoding; a decoder that disagrees with it is not trusted.
+  if (w != e.info.width || h != e.info.height || img.channels < 1 || img.channels > 4)
+    mvp::detail::fail(e.path.string(), ": decoded ", w, "x", h, " image with ", img.channels,
+                      " channels, the header says ", e.info.width, "x", e.info.height);
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h) *
                         static_cast<std::size_t>(img.channels);
   img.pixels.assign(data.get(), data.get() + n);
   return img;
-}
-
-ImageInfo info_of(const std::filesystem::path& path, const std::string& bytes) {
-  ImageInfo info;
-  const int len = static_cast<int>(bytes.size());
-  if (!stbi_info_from_memory(as_stb(bytes), len, &info.width, &info.height, &info.channels))
-    fail_decode(path);
-  info.bits_per_channel = stbi_is_16_bit_from_memory(as_stb(bytes), len) ? 16 : 8;
-  return info;
 }
 
 void check_image(const std::string& name, const Image8& image) {
@@ -149,29 +132,52 @@ std::string encode_png(const std::string& name, const Image8& image) {
 
 }  // namespace
 
+EncodedImage read_encoded_image(const std::filesystem::path& path) {
+  EncodedImage e;
+  e.path = path;
+  e.bytes = io::read_file(path, io::FileLimits::image, "image file");
+  const io::ImageHeader h = io::parse_image_header(e.bytes, path.string());
+  // Sides of at most 2^31 - 1 (the header parser checks), so they fit int.
+  e.info = {static_cast<int>(h.width), static_cast<int>(h.height), h.channels, h.bits_per_channel};
+  if (e.bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    mvp::detail::fail(path.string(), ": image file of ", e.bytes.size(), " bytes is too large");
+  return e;
+}
+
 ImageInfo read_image_info(const std::filesystem::path& path) {
-  return info_of(path, read_bytes(path));
+  return read_encoded_image(path).info;
+}
+
+Image8 decode_image(const EncodedImage& e, int channels) {
+  return decode<Image8>(e, channels, stbi_load_from_memory);
 }
 
 Image8 read_image(const std::filesystem::path& path, int channels) {
-  return decode<Image8>(path, read_bytes(path), channels, stbi_load_from_memory);
+  return decode_image(read_encoded_image(path), channels);
 }
 
 Image16 read_image16(const std::filesystem::path& path, int channels) {
-  return decode<Image16>(path, read_bytes(path), channels, stbi_load_16_from_memory);
+  return decode<Image16>(read_encoded_image(path), channels, stbi_load_16_from_memory);
 }
 
-Image16 read_label_image(const std::filesystem::path& path) {
-  const std::string bytes = read_bytes(path);
-  const ImageInfo info = info_of(path, bytes);
-  if (info.channels != 1)
-    mvp::detail::fail(path.string(), ": a label image needs 1 channel, the file has ",
-                      info.channels);
-  if (info.bits_per_channel == 16) return decode<Image16>(path, bytes, 1, stbi_load_16_from_memory);
-  const Image8 img8 = decode<Image8>(path, bytes, 1, stbi_load_from_memory);
+Image16 decode_label_image(const EncodedImage& e) {
+  if (e.info.channels != 1)
+    mvp::detail::fail(e.path.string(), ": a label image needs 1 channel, the file has ",
+                      e.info.channels);
+  // stb scales 1-, 2- and 4-bit grey to 0..255, which would change the labels.
+  if (e.info.bits_per_channel != 8 && e.info.bits_per_channel != 16)
+    mvp::detail::fail(e.path.string(),
+                      ": a label image needs 8 or 16 bits per pixel, the file has ",
+                      e.info.bits_per_channel);
+  if (e.info.bits_per_channel == 16) return decode<Image16>(e, 1, stbi_load_16_from_memory);
+  const Image8 img8 = decode<Image8>(e, 1, stbi_load_from_memory);
   Image16 img{img8.width, img8.height, 1, {}};
   img.pixels.assign(img8.pixels.begin(), img8.pixels.end());
   return img;
+}
+
+Image16 read_label_image(const std::filesystem::path& path) {
+  return decode_label_image(read_encoded_image(path));
 }
 
 void write_png(const std::filesystem::path& path, const Image8& image, io::WriteMode mode) {

@@ -5,14 +5,24 @@
 //
 // Pixels are row-major, top row first, channels interleaved (grey; grey+alpha; RGB; RGBA), no
 // padding between rows. Every error throws mvp::Error naming the file: missing or unreadable
-// file, not a decodable image, a channel count outside 1..4, a pixel buffer that does not match
-// width * height * channels.
+// file, not a regular file or larger than io::FileLimits::image bytes, not a PNG or JPEG
+// (io/image_header.hpp), more than max_image_pixels pixels, not decodable, a channel count
+// outside 1..4, a pixel buffer that does not match width * height * channels.
+//
+// Hostile files are refused before any pixel is decoded: the file is read whole (it is capped),
+// its header is parsed by mvp's own parser, and its size is checked against max_image_pixels and,
+// by callers that know it, against the size the image must have (read_encoded_image, then
+// compare, then decode_*). So the memory a file can make the tool allocate is bounded by the
+// file cap plus the decoded size of an image of at most max_image_pixels.
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "mvp/core/types.hpp"
 #include "mvp/io/atomic_file.hpp"
+#include "mvp/io/calib.hpp"
+#include "mvp/io/image_header.hpp"
 
 namespace mvp::tools {
 
@@ -29,14 +39,30 @@ struct Image16 {
   ImageSize size() const { return {width, height}; }
 };
 
+// Images larger than this are refused before decoding (the camera limit of io/calib.hpp).
+inline constexpr std::uint64_t max_image_pixels = io::max_camera_pixels;
+
 // What the file stores, read from its header only.
 struct ImageInfo {
   int width = 0, height = 0;
   int channels = 0;          // stored channels, 1..4
-  int bits_per_channel = 8;  // 8 or 16
+  int bits_per_channel = 8;  // 1, 2, 4, 8 or 16 (PNG); 8 (JPEG)
+  ImageSize size() const { return {width, height}; }
+};
+
+// An image file in memory with its header parsed; nothing decoded yet. The decode_* functions
+// refuse an image of more than max_image_pixels pixels before decoding it.
+struct EncodedImage {
+  std::filesystem::path path;
+  std::string bytes;
+  ImageInfo info;
 };
 
 ImageInfo read_image_info(const std::filesystem::path& path);
+EncodedImage read_encoded_image(const std::filesystem::path& path);
+Image8 decode_image(const EncodedImage& image, int channels = 0);
+// A label image (see read_label_image).
+Image16 decode_label_image(const EncodedImage& image);
 
 // channels = 0 keeps the stored channels; 1..4 converts (RGB -> grey uses stb's luma weights,
 // missing alpha is opaque). read_image reduces 16-bit files to 8 bits; read_image16 keeps

@@ -1,7 +1,5 @@
 #include "app/outputs.hpp"
 
-#include <system_error>
-
 #include "mvp/core/error.hpp"
 #include "mvp/generator/layout.hpp"
 #include "mvp/io/npy.hpp"
@@ -45,13 +43,19 @@ OrderedJson make_summary(const OrderedJson& parameters, const PipelineResult& r,
   s["parameters"] = p;
 
   const SweepStats& t = out.totals;
-  s["totals"] = {
-      {"input_points", t.input_points},         {"non_finite_points", t.non_finite_points},
-      {"projections", t.projections},           {"detections", t.detections},
-      {"empty_frustums", t.empty_frustums},     {"frustum_points", t.frustum_points},
-      {"frustum_removed", t.frustum_removed},   {"samples", t.samples},
-      {"virtual_points", t.virtual_points},     {"no_neighbor", t.no_neighbor},
-      {"unproject_failed", t.unproject_failed}, {"painted_points", t.painted_points}};
+  s["totals"] = {{"input_points", t.input_points},
+                 {"non_finite_points", t.non_finite_points},
+                 {"projections", t.projections},
+                 {"detections", t.detections},
+                 {"empty_frustums", t.empty_frustums},
+                 {"frustum_points", t.frustum_points},
+                 {"frustum_removed", t.frustum_removed},
+                 {"frustum_hidden", t.frustum_hidden},
+                 {"samples", t.samples},
+                 {"virtual_points", t.virtual_points},
+                 {"no_neighbor", t.no_neighbor},
+                 {"unproject_failed", t.unproject_failed},
+                 {"painted_points", t.painted_points}};
   if (loading)
     s["skipped_detections"] = {{"unknown_class", loading->skipped_unknown_class},
                                {"unknown_class_names", loading->skipped_classes},
@@ -87,6 +91,7 @@ OrderedJson make_summary(const OrderedJson& parameters, const PipelineResult& r,
                      {"mask_pixels", ds.mask_pixels},
                      {"frustum_points", ds.frustum_points},
                      {"frustum_removed", ds.frustum_removed},
+                     {"frustum_hidden", ds.frustum_hidden},
                      {"samples", ds.samples},
                      {"virtual_points", ds.virtual_points},
                      {"no_neighbor", ds.no_neighbor},
@@ -98,14 +103,10 @@ OrderedJson make_summary(const OrderedJson& parameters, const PipelineResult& r,
   return s;
 }
 
-bool prepare_output_dir(const std::filesystem::path& dir) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(dir, ec)) return false;
-  if (std::filesystem::exists(dir, ec))
-    detail::fail(dir.string(), ": exists and is not a directory");
-  if (!std::filesystem::create_directories(dir, ec) || ec)
-    detail::fail(dir.string(), ": cannot create the output directory (", ec.message(), ")");
-  return true;
+io::OutputSet open_output_set(const std::filesystem::path& dir) {
+  io::OutputSetOptions options;
+  options.legacy_markers = {"summary.json"};
+  return io::OutputSet(dir, std::move(options));
 }
 
 }  // namespace mvp::tools

@@ -1,6 +1,6 @@
 #pragma once
-// The files `mvp generate` and `mvp demo` write (docs/FORMATS.md), staged in one
-// io::OutputTransaction so that an output directory never holds a partial result set.
+// The files `mvp generate` and `mvp demo` write (docs/FORMATS.md), staged in one io::OutputSet
+// so that an output directory holds a complete result set or none, never a mix of two runs.
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -10,7 +10,7 @@
 #include "app/pipeline.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/point_cloud.hpp"
-#include "mvp/io/atomic_file.hpp"
+#include "mvp/io/output_set.hpp"
 
 namespace mvp::tools {
 
@@ -19,8 +19,9 @@ using OrderedJson = nlohmann::ordered_json;
 // Format version of the outputs (summary.json "format_version").
 inline constexpr int output_format_version = 1;
 
-// Stages virtual_points.npy, virtual_meta.npy, painted_points.npy and painted_index.npy
-// (painted rows carry the first `painted_fields` fields of the cloud).
+// Stages virtual_points.npy, virtual_meta.npy, painted_points.npy and painted_index.npy in `dir`
+// (painted rows carry the first `painted_fields` fields of the cloud). An OutputSet gives its
+// files() and staging_dir(); `mvp dataset` gives one transaction per sweep directory.
 void stage_point_arrays(io::OutputTransaction& tx, const std::filesystem::path& dir,
                         const GeneratorOutput<float>& out, const PointCloudView& cloud,
                         std::size_t painted_fields);
@@ -32,7 +33,10 @@ OrderedJson make_summary(const OrderedJson& parameters, const PipelineResult& re
                          const std::vector<DetectionSource>& sources, const ClassList& classes,
                          const DetectionSet* loading);
 
-// Creates `dir` if needed; returns true if it was created (so a failed run can remove it).
-bool prepare_output_dir(const std::filesystem::path& dir);
+// The output set of a command at `dir` (io/output_set.hpp): locked against other writers and
+// checked before any work, so that a run into a foreign or busy directory fails at once. An
+// existing directory with a summary.json (written before the manifest existed) counts as an
+// earlier output set.
+io::OutputSet open_output_set(const std::filesystem::path& dir);
 
 }  // namespace mvp::tools

@@ -19,7 +19,7 @@ using Model = AnyModel<float>;
 // f(strategy) for the strategy named o.depth, built with the shared options.
 template <class F>
 void with_completion(const PipelineOptions& o, F&& f) {
-  const StrategyOptions so{o.max_pixel_distance};
+  const StrategyOptions so{o.max_pixel_distance, o.mask_border_px};
   if (!visit_by_name<DepthStrategies>(o.depth, [&]<class C>() { f(make_depth_strategy<C>(so)); }))
     detail::fail("--depth: unknown strategy '", o.depth, "' (", depth_strategy_list(), ")");
 }
@@ -31,15 +31,42 @@ void with_sampler(const PipelineOptions& o, F&& f) {
     detail::fail("--sampler: unknown sampler '", o.sampler, "' (", sampler_list(), ")");
 }
 
-template <class Generator>
-void run(const Generator& gen, const PointCloudView& cloud, std::span<const RigCamera> cams,
-         std::span<const Detection> dets, std::uint64_t sweep, PipelineResult& r,
-         GeneratorWorkspace<float>& ws) {
-  const auto t0 = std::chrono::steady_clock::now();
-  gen.generate(cloud, cams, dets, ws, r.out, sweep);
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r.depth = std::string(std::decay_t<decltype(gen.completion())>::name);
-  r.sampler = std::string(std::decay_t<decltype(gen.sampler())>::name);
+template <class M, class S, class C, class Frustum, class Convention>
+PolicyNames names_of(const VirtualPointGenerator<M, S, C, Frustum, Convention>&) {
+  return {std::string(C::name), std::string(S::name), std::string(Frustum::name),
+          std::string(Convention::name)};
+}
+
+// f(generator) for the generator the options select; `given` (may be null) replaces the
+// sampler.
+template <class F>
+void with_generator(const PipelineOptions& o, const GivenSamples<float>* given, F&& f) {
+  validate(o);
+  GeneratorConfig config;
+  config.seed = o.seed;
+  config.num_classes = o.num_classes;
+  if (o.parity) {
+    config = parity_config(o.seed);
+    config.num_classes = o.num_classes;
+    if (given)
+      f(ParityGenerator<Model, GivenSampler<float>>(GivenSampler<float>(*given),
+                                                    NearestDepth(o.max_pixel_distance), config));
+    else
+      f(ParityGenerator<Model, UniformSampler>(UniformSampler(o.points_per_mask, true),
+                                               NearestDepth(o.max_pixel_distance), config));
+    return;
+  }
+  with_completion(o, [&](auto completion) {
+    using C = decltype(completion);
+    if (given) {
+      f(VirtualPointGenerator<Model, GivenSampler<float>, C>(GivenSampler<float>(*given),
+                                                             completion, config));
+      return;
+    }
+    with_sampler(o, [&](auto sampler) {
+      f(VirtualPointGenerator<Model, decltype(sampler), C>(sampler, completion, config));
+    });
+  });
 }
 
 }  // namespace
@@ -85,7 +112,8 @@ std::size_t painted_fields(const PipelineOptions& o, std::size_t cloud_fields) {
 
 GivenSamples<float> given_samples_from_rows(const PipelineOptions& o,
                                             std::span<const std::int32_t> rows,
-                                            std::size_t num_detections) {
+                                            std::span<const Detection> detections,
+                                            std::span<const RigCamera> cameras) {
   const float centre = o.parity ? float(ReferencePixels::centre) : float(StandardPixels::centre);
   const std::size_t s = rows.size() / 3;
   std::vector<int> det(s);
@@ -95,51 +123,53 @@ GivenSamples<float> given_samples_from_rows(const PipelineOptions& o,
     u[i] = float(rows[3 * i + 1]) + centre;
     v[i] = float(rows[3 * i + 2]) + centre;
   }
-  return GivenSamples<float>::from_rows(det, u, v, num_detections);
+  GivenSamples<float> given = GivenSamples<float>::from_rows(det, u, v, detections.size());
+  for (std::size_t i = 0; i < s; ++i) {  // detection indices are valid here
+    const auto camera = detections[std::size_t(det[i])].camera;
+    if (camera < 0 || std::size_t(camera) >= cameras.size()) continue;  // the generator says so
+    const auto& cam = cameras[std::size_t(camera)];
+    const std::int32_t pu = rows[3 * i + 1], pv = rows[3 * i + 2];
+    if (pu < 0 || pu >= cam.size.width || pv < 0 || pv >= cam.size.height)
+      detail::fail("row ", i, ": pixel (", pu, ", ", pv, ") is outside the image of detection ",
+                   det[i], " (", cam.size.width, "x", cam.size.height, ")");
+  }
+  return given;
 }
 
 void run_pipeline(const PipelineOptions& o, const PointCloudView& cloud,
                   std::span<const RigCamera> cams, std::span<const Detection> dets,
                   const GivenSamples<float>* given, PipelineResult& r,
                   PipelineWorkspace* workspace) {
-  validate(o);
   std::optional<PipelineWorkspace> local;
   if (!workspace) workspace = &local.emplace();
   GeneratorWorkspace<float>& ws = workspace->impl_->generator;
-  GeneratorConfig config;
-  config.seed = o.seed;
-  config.num_classes = o.num_classes;
-  if (o.parity) {
-    config = parity_config(o.seed);
-    config.num_classes = o.num_classes;
-    r.frustum = std::string(FirstOwner::name);
-    r.convention = std::string(ReferencePixels::name);
-    if (given) {
-      run(ParityGenerator<Model, GivenSampler<float>>(GivenSampler<float>(*given),
-                                                      NearestDepth(o.max_pixel_distance), config),
-          cloud, cams, dets, o.sweep, r, ws);
-    } else {
-      run(ParityGenerator<Model, UniformSampler>(UniformSampler(o.points_per_mask, true),
-                                                 NearestDepth(o.max_pixel_distance), config),
-          cloud, cams, dets, o.sweep, r, ws);
-    }
-    return;
-  }
-  r.frustum = std::string(AllMasks::name);
-  r.convention = std::string(StandardPixels::name);
-  with_completion(o, [&](auto completion) {
-    using C = decltype(completion);
-    if (given) {
-      run(VirtualPointGenerator<Model, GivenSampler<float>, C>(GivenSampler<float>(*given),
-                                                               completion, config),
-          cloud, cams, dets, o.sweep, r, ws);
-      return;
-    }
-    with_sampler(o, [&](auto sampler) {
-      run(VirtualPointGenerator<Model, decltype(sampler), C>(sampler, completion, config), cloud,
-          cams, dets, o.sweep, r, ws);
-    });
+  with_generator(o, given, [&](const auto& gen) {
+    const auto t0 = std::chrono::steady_clock::now();
+    gen.generate(cloud, cams, dets, ws, r.out, o.sweep);
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const PolicyNames n = names_of(gen);
+    r.depth = n.depth;
+    r.sampler = n.sampler;
+    r.frustum = n.frustum;
+    r.convention = n.convention;
   });
+}
+
+SweepGenerator::SweepGenerator(const PipelineOptions& o) {
+  with_generator(o, nullptr, [&](const auto& gen) {
+    names_ = names_of(gen);
+    run_ = [gen](const PointCloudView& cloud, std::span<const RigCamera> cams,
+                 std::span<const Detection> dets, std::uint64_t sweep, PipelineWorkspace& ws,
+                 GeneratorOutput<float>& out) {
+      gen.generate(cloud, cams, dets, ws.impl_->generator, out, sweep);
+    };
+  });
+}
+
+void SweepGenerator::generate(const PointCloudView& cloud, std::span<const RigCamera> cameras,
+                              std::span<const Detection> detections, std::uint64_t sweep,
+                              PipelineWorkspace& workspace, GeneratorOutput<float>& out) const {
+  run_(cloud, cameras, detections, sweep, workspace, out);
 }
 
 }  // namespace mvp::tools

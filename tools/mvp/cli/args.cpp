@@ -113,6 +113,17 @@ std::string usage(const std::string& command, const std::string& summary,
   return os.str();
 }
 
+OptionSpec mask_border_spec() {
+  return {"mask-border", "PX",
+          "pixels the masks may bleed over their objects: the object strategy lets no point that "
+          "close to a mask's edge decide the mask's depth (default 3; 0 for exact masks)"};
+}
+
+std::optional<int> mask_border_option(const Args& args) {
+  if (!args.get("mask-border")) return std::nullopt;
+  return int(args.integer_or("mask-border", 0, 0, 64));
+}
+
 std::vector<std::string> split_list(const std::string& list) {
   std::vector<std::string> out;
   std::stringstream ss(list);

@@ -41,6 +41,10 @@ class Args {
 std::string usage(const std::string& command, const std::string& summary,
                   const std::vector<OptionSpec>& specs);
 
+// --mask-border PX (generate, demo, eval-depth): StrategyOptions::mask_border_px, 0..64.
+OptionSpec mask_border_spec();
+std::optional<int> mask_border_option(const Args& args);
+
 // The non-empty items of a comma-separated list ("a,,b" -> {"a", "b"}).
 std::vector<std::string> split_list(const std::string& list);
 

@@ -11,6 +11,7 @@ namespace mvp::tools {
 int cli_generate(int argc, char** argv);
 int cli_demo(int argc, char** argv);
 int cli_eval_depth(int argc, char** argv);
+int cli_dataset(int argc, char** argv);
 
 struct Command {
   std::string_view name;
@@ -24,6 +25,8 @@ inline std::span<const Command> commands() {
       {"demo", "the same on a built-in synthetic scene (no data needed), with pictures", cli_demo},
       {"eval-depth", "depth-completion accuracy (the paper's hidden-points protocol)",
        cli_eval_depth},
+      {"dataset", "a whole nuScenes or KITTI dataset: sharded, resumable, the reference's files",
+       cli_dataset},
   };
   return table;
 }

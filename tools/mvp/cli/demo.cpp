@@ -13,10 +13,11 @@ const std::vector<OptionSpec>& demo_options() {
       {"out", "DIR", "output directory (default demo_output), created if missing"},
       {"seed", "S", "seed of the scene and of the sampling (default 0)"},
       {"depth", "NAME",
-       "depth completion, one of " + depth_strategy_list() +
-           " (default foreground; docs/ACCURACY.md compares them)"},
+       "depth completion, one of " + depth_strategy_list() + " (default " +
+           PipelineOptions{}.depth + "; docs/ACCURACY.md compares them)"},
       {"sampler", "NAME", "mask sampler, one of " + sampler_list() + " (default uniform)"},
       {"points-per-mask", "N", "virtual points sampled per mask (default 50)"},
+      mask_border_spec(),
       {"dilate", "PX", "grow the exact masks by PX pixels to imitate bleeding segmentation"},
   };
   return specs;
@@ -39,10 +40,11 @@ int cli_demo(int argc, char** argv) {
   }
   DemoRunOptions o;
   o.out_dir = args.get_or("out", "demo_output");
-  o.pipeline.depth = args.get_or("depth", "foreground");
+  o.pipeline.depth = args.get_or("depth", PipelineOptions{}.depth);
   o.pipeline.sampler = args.get_or("sampler", "uniform");
   o.pipeline.points_per_mask = int(args.integer_or("points-per-mask", 50, 1, 1000000));
   o.pipeline.seed = args.uint64_or("seed", 0);
+  o.pipeline.mask_border_px = mask_border_option(args);
   o.mask_dilation_px = int(args.integer_or("dilate", 0, 0, 64));
   return run_demo(o);
 }

@@ -63,6 +63,8 @@ void check_options(const PictureOptions& o) {
   if (o.bev_size_px < 64 || o.bev_size_px > 8192)
     detail::fail("pictures: bev_size_px = ", o.bev_size_px, " (need 64..8192)");
   if (o.threads < 0) detail::fail("pictures: threads = ", o.threads, " (need >= 0)");
+  if (o.max_picture_pixels < (1 << 12))
+    detail::fail("pictures: max_picture_pixels = ", o.max_picture_pixels, " (need >= 4096)");
 }
 
 void check_inputs(const PictureInputs& in) {
@@ -132,21 +134,92 @@ struct Rect {
 
 // ---------------------------------------------------------------- camera pictures
 
-Image8 camera_background(const PictureInputs& in, std::size_t c, const PictureOptions& o) {
+}  // namespace
+
+// Camera pictures larger than options.max_picture_pixels are drawn at a reduced size, the
+// largest with the camera's aspect ratio (sides rounded down) within the cap. Each picture
+// pixel t then shows the camera pixel under its centre, src(t) = floor((t + 0.5) * full /
+// scaled) (nearest neighbour), for the background and the masks alike.
+ImageSize picture_size(ImageSize cam, const PictureOptions& o) {
+  const double pixels = double(cam.width) * double(cam.height);
+  if (pixels <= double(o.max_picture_pixels)) return cam;
+  const double f = std::sqrt(double(o.max_picture_pixels) / pixels);
+  ImageSize s{std::max(1, static_cast<int>(std::floor(double(cam.width) * f))),
+              std::max(1, static_cast<int>(std::floor(double(cam.height) * f)))};
+  // A side that rounded up to 1 pixel (a camera far wider than high, or the reverse): the
+  // other side takes the whole cap.
+  if (std::int64_t{s.width} * s.height > o.max_picture_pixels) {
+    if (s.height == 1) s.width = static_cast<int>(o.max_picture_pixels);
+    if (s.width == 1) s.height = static_cast<int>(o.max_picture_pixels);
+  }
+  return s;
+}
+
+namespace {
+
+int source_index(int t, int full, int scaled) {
+  return static_cast<int>((2 * std::int64_t{t} + 1) * full / (2 * std::int64_t{scaled}));
+}
+
+// The first picture index t whose source_index is >= x: (2t + 1) * full >= 2 * scaled * x.
+int first_target(int x, int full, int scaled) {
+  const std::int64_t num = 2 * std::int64_t{scaled} * x - full, den = 2 * std::int64_t{full};
+  const std::int64_t t = num <= 0 ? 0 : (num + den - 1) / den;
+  return static_cast<int>(std::min<std::int64_t>(t, scaled));
+}
+
+}  // namespace
+
+InstanceMask downscale_mask(const InstanceMask& mask, ImageSize to) {
+  const ImageSize from = mask.image_size();
+  MaskBuilder builder(to);
+  const PixelBox b = mask.box();
+  for (int ty = first_target(b.y0, from.height, to.height);
+       ty < to.height && source_index(ty, from.height, to.height) < b.y1; ++ty)
+    for (const PixelRun& run : mask.row_runs(source_index(ty, from.height, to.height)))
+      builder.add_run(ty, first_target(run.x_begin, from.width, to.width),
+                      first_target(run.x_end, from.width, to.width));
+  return std::move(builder).build();
+}
+
+namespace {
+
+Image8 scale_image(const Image8& rgb, ImageSize to) {
+  Image8 out{to.width, to.height, 3,
+             std::vector<std::uint8_t>(std::size_t(to.width) * std::size_t(to.height) * 3)};
+  std::vector<std::size_t> column(static_cast<std::size_t>(to.width));
+  for (int tx = 0; tx < to.width; ++tx)
+    column[std::size_t(tx)] = std::size_t(source_index(tx, rgb.width, to.width)) * 3;
+  std::uint8_t* d = out.pixels.data();
+  for (int ty = 0; ty < to.height; ++ty) {
+    const std::uint8_t* row =
+        rgb.pixels.data() +
+        std::size_t(source_index(ty, rgb.height, to.height)) * std::size_t(rgb.width) * 3;
+    for (int tx = 0; tx < to.width; ++tx, d += 3) std::copy_n(row + column[std::size_t(tx)], 3, d);
+  }
+  return out;
+}
+
+// The camera image (checked against calib.json from its header, before decoding) or a canvas,
+// at the picture size.
+Image8 camera_background(const PictureInputs& in, std::size_t c, ImageSize picture,
+                         const PictureOptions& o) {
   const io::CameraCalib& cc = in.calib.cameras[c];
   if (!in.frame_dir.empty() && !cc.file.empty()) {
     const std::filesystem::path file = in.frame_dir / cc.file;
     std::error_code ec;
     // Pictures are best effort: a missing image gives the canvas, a broken one throws.
     if (std::filesystem::exists(file, ec)) {
-      const Image8 img = read_image(file, 3);
-      if (img.size() != cc.size)
-        detail::fail(file.string(), ": image is ", img.width, "x", img.height, ", calib.json says ",
-                     cc.size.width, "x", cc.size.height, " for camera ", cc.name);
-      return to_rgb(img, o.brightness);
+      const EncodedImage encoded = read_encoded_image(file);
+      if (encoded.info.size() != cc.size)
+        detail::fail(file.string(), ": image is ", encoded.info.width, "x", encoded.info.height,
+                     ", calib.json says ", cc.size.width, "x", cc.size.height, " for camera ",
+                     cc.name);
+      Image8 rgb = to_rgb(decode_image(encoded, 3), o.brightness);
+      return picture == cc.size ? rgb : scale_image(rgb, picture);
     }
   }
-  return make_canvas(cc.size.width, cc.size.height, kCanvas);
+  return make_canvas(picture.width, picture.height, kCanvas);
 }
 
 void tint_mask(Image8& img, const InstanceMask& mask, Rgb colour, float alpha) {
@@ -395,8 +468,12 @@ Image8 draw_camera_picture(const PictureInputs& in, std::size_t camera,
   if (camera >= in.cameras.size())
     detail::fail("pictures: camera index ", camera, " outside [0, ", in.cameras.size(), ")");
   const RigCamera& cam = in.cameras[camera];
-  Image8 img = camera_background(in, camera, options);
-  const Style s = style_for(cam.size);
+  const ImageSize picture = picture_size(cam.size, options);
+  Image8 img = camera_background(in, camera, picture, options);
+  const Style s = style_for(picture);
+  // Camera pixel coordinates to picture coordinates (1 unless the picture is downscaled).
+  const float sx = float(picture.width) / float(cam.size.width);
+  const float sy = float(picture.height) / float(cam.size.height);
 
   // Detections of this camera by priority: descending score, then list order. Masks are
   // drawn lowest priority first, so that the best ends on top, and labelled best first.
@@ -407,8 +484,14 @@ Image8 draw_camera_picture(const PictureInputs& in, std::size_t camera,
     return in.detections[a].score > in.detections[b].score;
   });
   const std::vector<std::size_t> dets_bottom_up(dets.rbegin(), dets.rend());
+  std::vector<InstanceMask> scaled(picture == cam.size ? 0 : in.detections.size());
+  for (const std::size_t i : dets)
+    if (!scaled.empty()) scaled[i] = downscale_mask(in.detections[i].mask, picture);
+  const auto mask_of = [&](std::size_t i) -> const InstanceMask& {
+    return scaled.empty() ? in.detections[i].mask : scaled[i];
+  };
   for (const std::size_t i : dets_bottom_up)
-    tint_mask(img, in.detections[i].mask, class_colour(in.detections[i].class_id), 0.16f);
+    tint_mask(img, mask_of(i), class_colour(in.detections[i].class_id), 0.16f);
 
   // Far points first, so that near ones stay on top; equal depths by point index.
   ProjectionBuffer<float> proj;
@@ -422,12 +505,12 @@ Image8 draw_camera_picture(const PictureInputs& in, std::size_t camera,
   });
   for (const std::size_t k : order) {
     const ProjectedPoint<float>& p = proj[k];
-    fill_disc(img, p.u, p.v, s.point_radius, colour_map(p.depth / options.max_depth_m));
+    fill_disc(img, p.u * sx, p.v * sy, s.point_radius, colour_map(p.depth / options.max_depth_m));
   }
 
   for (const std::size_t i : dets_bottom_up) {
     const Rgb colour = class_colour(in.detections[i].class_id);
-    for_each_outline_pixel(in.detections[i].mask, s.outline,
+    for_each_outline_pixel(mask_of(i), s.outline,
                            [&](int x, int y) { blend_pixel(img, x, y, colour); });
   }
 
@@ -438,9 +521,9 @@ Image8 draw_camera_picture(const PictureInputs& in, std::size_t camera,
     if (vp.camera < 0 || static_cast<std::size_t>(vp.camera) != camera) continue;
     ++num_virtual;
     const Rgb colour = class_colour(virtual_class(in, i));
-    draw_ring(img, vp.uv.x(), vp.uv.y(), s.ring_radius + 0.5f * s.ring_width, s.ring_width, kPanel,
-              0.5f);
-    draw_ring(img, vp.uv.x(), vp.uv.y(), s.ring_radius, s.ring_width, colour);
+    const float u = vp.uv.x() * sx, v = vp.uv.y() * sy;
+    draw_ring(img, u, v, s.ring_radius + 0.5f * s.ring_width, s.ring_width, kPanel, 0.5f);
+    draw_ring(img, u, v, s.ring_radius, s.ring_width, colour);
   }
 
   const std::string header = in.calib.cameras[camera].name + "   " + std::to_string(proj.size()) +
@@ -449,11 +532,11 @@ Image8 draw_camera_picture(const PictureInputs& in, std::size_t camera,
   std::vector<Rect> placed{draw_header(img, header, s), draw_depth_legend(img, options, s)};
   for (const std::size_t i : dets) {
     const Detection& d = in.detections[i];
-    if (d.mask.empty()) continue;  // nowhere to put it
+    if (mask_of(i).empty()) continue;  // nowhere to put it
     char score[32];
     std::snprintf(score, sizeof score, " %.2f", double(d.score));
     const std::string name = d.class_id < in.classes.size() ? in.classes.name(d.class_id) : "?";
-    draw_label(img, placed, d.mask.box(), name + score, class_colour(d.class_id), s);
+    draw_label(img, placed, mask_of(i).box(), name + score, class_colour(d.class_id), s);
   }
   return img;
 }

@@ -4,9 +4,11 @@
 // view of the real points (grey) and the virtual points (coloured by class), with the 3D boxes
 // where the frame has them.
 //
-// Camera pictures (<camera name>.png, the camera's image size): the image file named by
-// calib.json (cameras.<name>.file, relative to frame_dir), dimmed to `brightness`, or a dark
-// canvas when frame_dir is empty or the file does not exist; in this order on top:
+// Camera pictures (<camera name>.png, the camera's image size, or downscaled to at most
+// max_picture_pixels with the aspect ratio kept, each picture pixel showing the camera pixel
+// under its centre): the image file named by calib.json (cameras.<name>.file, relative to
+// frame_dir; its size checked from its header before it is decoded), dimmed to `brightness`,
+// or a dark canvas when frame_dir is empty or the file does not exist; in this order on top:
 //   - a light tint of every mask in its class colour,
 //   - every lidar point that projects into the image (StandardPixels, z > 0) as a filled disc
 //     coloured by its camera-frame depth with colour_map(depth / max_depth_m), near = warm;
@@ -49,6 +51,7 @@
 // differs from calib.json (the message names the file); camera counts or sizes that differ
 // between `calib` and `cameras`; invalid detections (validate_detections); bad options.
 // Virtual points or painted indices that refer to no camera, detection or point are skipped.
+#include <cstdint>
 #include <filesystem>
 #include <span>
 #include <vector>
@@ -85,6 +88,9 @@ struct PictureOptions {
   int bev_size_px = 1000;   // side of the square bird's-eye view, 64..8192
   BevUp bev_up = BevUp::automatic;
   int threads = 0;  // pictures drawn and encoded in parallel; 0: one per hardware thread
+  // Camera pictures of more pixels are drawn downscaled to fit (see above), so that a huge
+  // camera cannot make --draw allocate gigabytes: 2^24 (16 Mi) pixels, e.g. 5461 x 3072.
+  std::int64_t max_picture_pixels = std::int64_t{1} << 24;
 };
 
 // The bird's-eye mapping of the options for this calibration.
@@ -97,6 +103,14 @@ struct BevView {
   float v(float x, float y) const { return 0.5f * float(size_px) - px_per_m * (up_is_x ? x : y); }
 };
 BevView bev_view(const io::FrameCalib& calib, const PictureOptions& options);
+
+// The size of camera `cam`'s picture: cam itself, or the largest size with its aspect ratio
+// (sides rounded down) within options.max_picture_pixels.
+ImageSize picture_size(ImageSize cam, const PictureOptions& options);
+// `mask` sampled at a smaller image size `to`: picture pixel (tx, ty) is in the result iff
+// camera pixel (floor((tx + 0.5) * W / w), floor((ty + 0.5) * H / h)) is in `mask` (nearest
+// neighbour; W x H the mask's image size, w x h = to, w <= W, h <= H).
+InstanceMask downscale_mask(const InstanceMask& mask, ImageSize to);
 
 // One picture, as an RGB image.
 Image8 draw_camera_picture(const PictureInputs& in, std::size_t camera,

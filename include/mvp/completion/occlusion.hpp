@@ -1,0 +1,124 @@
+#pragma once
+// The camera's own view of the lidar: which projections the camera cannot see.
+//
+// The lidar sits above (and beside) each camera, so it sees surfaces that the camera sees
+// hidden behind nearer ones: the wall over a car's roof, the road past a pedestrian's shoulder.
+// Those points project inside the nearer object's mask, and a strategy that uses them copies
+// the background's depth into the object. A lidar point hidden from the camera has, in the
+// image, nearer lidar points of the occluding surface just below it (the lidar looks over the
+// occluder's top edge, so the occluder's last ring lies below the hidden point) or beside it
+// (lateral parallax).
+//
+// OcclusionTest: a projection (u, v, z) is hidden when some projection of the same camera in
+// the window [u - side_px, u + side_px] x [v - above_px, v + below_px] (pixels, v down) is
+// nearer than z - (margin_m + margin_rel z) (that limit rounded to Scalar). The window is evaluated
+// on a coarse z-buffer, CameraDepthBuffer: the minimum depth of the camera's projections per
+// cell_px x cell_px pixel cell, the window covering every cell it overlaps (so it reaches up to one
+// cell farther).
+//
+// A depth strategy requests the test by carrying an `OcclusionTest occlusion` member
+// (UsesOcclusion); the generator then builds one CameraDepthBuffer per camera from all of the
+// camera's projections and leaves hidden projections out of that strategy's frustums, counting
+// them (DetectionStats::frustum_hidden, part of frustum_removed). Other strategies never see
+// the step, and painting is unchanged.
+#include <algorithm>
+#include <cmath>
+#include <concepts>
+#include <cstddef>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "mvp/camera/pixel_convention.hpp"
+#include "mvp/camera/projection.hpp"
+#include "mvp/core/error.hpp"
+#include "mvp/core/mask.hpp"
+#include "mvp/core/types.hpp"
+
+namespace mvp {
+
+struct OcclusionTest {
+  double cell_px = 4;       // z-buffer cell size, pixels
+  double side_px = 8;       // window half-width, pixels
+  double above_px = 0;      // window extent above the point, pixels
+  double below_px = 16;     // window extent below the point, pixels
+  double margin_m = 1.0;    // a nearer point must be nearer by this much, metres
+  double margin_rel = 0.1;  // plus this fraction of the point's depth
+
+  void validate() const {
+    auto check = [](const char* field, double v, double lo) {
+      if (!(v >= lo) || !std::isfinite(v))
+        detail::fail("OcclusionTest: ", field, " = ", v, " (must be finite and >= ", lo, ")");
+    };
+    check("cell_px", cell_px, 1);
+    check("side_px", side_px, 0);
+    check("above_px", above_px, 0);
+    check("below_px", below_px, 0);
+    check("margin_m", margin_m, 0);
+    check("margin_rel", margin_rel, 0);
+    if (cell_px > 4096) detail::fail("OcclusionTest: cell_px = ", cell_px, " (must be <= 4096)");
+  }
+};
+
+// A strategy that asks the generator for the occlusion step.
+template <class C>
+concept UsesOcclusion = requires(const C& c) {
+  { c.occlusion } -> std::convertible_to<const OcclusionTest&>;
+};
+
+// The coarse z-buffer of one camera over a rectangle of its image (the region where hidden
+// tests will be asked: the camera's masks). Reused from sweep to sweep without allocating once
+// it has seen its largest region.
+template <class Scalar>
+class CameraDepthBuffer {
+ public:
+  // Rebuilds from every projection of one camera; `region` (pixels) is where hidden() will be
+  // asked, the buffer covers it grown by the test's window. `test` must be valid.
+  void build(std::span<const ProjectedPoint<Scalar>> points, ImageSize size, PixelBox region,
+             const OcclusionTest& test) {
+    test_ = test;
+    inv_cell_ = 1 / test.cell_px;
+    const auto cell_of = [&](double px) { return static_cast<long>(std::floor(px * inv_cell_)); };
+    const PixelBox clip{0, 0, size.width, size.height};
+    // The cells a query anywhere in the region can reach, clipped to the image.
+    x0_ = cell_of(std::max<double>(clip.x0, region.x0 - test.side_px));
+    y0_ = cell_of(std::max<double>(clip.y0, region.y0 - test.above_px));
+    const long x1 = cell_of(std::min<double>(clip.x1, region.x1 + test.side_px));
+    const long y1 = cell_of(std::min<double>(clip.y1, region.y1 + test.below_px));
+    cols_ = region.empty() ? 0 : std::max(0L, x1 - x0_ + 1);
+    rows_ = region.empty() ? 0 : std::max(0L, y1 - y0_ + 1);
+    min_depth_.assign(static_cast<std::size_t>(cols_ * rows_), kInf);
+    for (const ProjectedPoint<Scalar>& p : points) {
+      const long cx = cell_of(double(p.u)) - x0_, cy = cell_of(double(p.v)) - y0_;
+      if (cx < 0 || cy < 0 || cx >= cols_ || cy >= rows_) continue;
+      Scalar& z = min_depth_[static_cast<std::size_t>(cy * cols_ + cx)];
+      z = std::min(z, p.depth);
+    }
+  }
+
+  // Whether a point at pixel (u, v) with camera depth z is hidden behind a nearer projection of
+  // the window (OcclusionTest). Outside the built region only the cells inside count.
+  bool hidden(Scalar u, Scalar v, Scalar z) const {
+    const auto limit = Scalar(double(z) - test_.margin_m - test_.margin_rel * double(z));
+    const auto cell_of = [&](double px) { return static_cast<long>(std::floor(px * inv_cell_)); };
+    const long cx0 = std::max(0L, cell_of(double(u) - test_.side_px) - x0_);
+    const long cx1 = std::min(cols_ - 1, cell_of(double(u) + test_.side_px) - x0_);
+    const long cy0 = std::max(0L, cell_of(double(v) - test_.above_px) - y0_);
+    const long cy1 = std::min(rows_ - 1, cell_of(double(v) + test_.below_px) - y0_);
+    for (long cy = cy0; cy <= cy1; ++cy) {
+      const Scalar* row = min_depth_.data() + cy * cols_;
+      for (long cx = cx0; cx <= cx1; ++cx)
+        if (row[cx] < limit) return true;
+    }
+    return false;
+  }
+
+ private:
+  static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
+  OcclusionTest test_;
+  double inv_cell_ = 1;
+  long x0_ = 0, y0_ = 0, cols_ = 0, rows_ = 0;  // cells, relative to the image's cell grid
+  std::vector<Scalar> min_depth_;               // rows_ x cols_, +inf where no projection
+};
+
+}  // namespace mvp
