@@ -47,7 +47,9 @@ add_library(mvp::mvp ALIAS mvp)
 target_include_directories(mvp INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                          $<INSTALL_INTERFACE:include>)
 target_compile_features(mvp INTERFACE cxx_std_20)
-target_link_libraries(mvp INTERFACE Eigen3::Eigen)
+# Threads: VirtualPointGenerator's GeneratorConfig::threads (std::jthread).
+find_package(Threads REQUIRED)
+target_link_libraries(mvp INTERFACE Eigen3::Eigen Threads::Threads)
 
 if(NOT TARGET nlohmann_json::nlohmann_json)
   find_package(nlohmann_json 3 QUIET)

@@ -122,6 +122,24 @@ void BM_generate_parity(benchmark::State& state, const Input& (*input)()) {
   run(state, input(), mvp::make_parity_generator<Model>(0, 50));
 }
 
+// Latency with GeneratorConfig::threads = state.range(0) (wall time: the helpers' work is not
+// in the caller's CPU time). Registered for 1 and 2 threads, so the ratio is in one run.
+template <class Completion>
+void BM_threads(benchmark::State& state, const Input& (*input)()) {
+  mvp::GeneratorConfig config;
+  config.threads = static_cast<unsigned>(state.range(0));
+  const mvp::VirtualPointGenerator<Model, mvp::UniformSampler, Completion> gen(
+      mvp::UniformSampler(50, false), Completion{}, config);
+  run(state, input(), gen);
+}
+
+void BM_threads_parity(benchmark::State& state, const Input& (*input)()) {
+  mvp::GeneratorConfig config = mvp::parity_config(0);
+  config.threads = static_cast<unsigned>(state.range(0));
+  run(state, input(),
+      mvp::ParityGenerator<Model>(mvp::UniformSampler(50, true), mvp::NearestDepth{}, config));
+}
+
 // Nearest with each sampler of the list (50 samples, no padding).
 template <class Sampler>
 void BM_sampler(benchmark::State& state, const Input& (*input)()) {
@@ -211,6 +229,14 @@ int main(int argc, char** argv) {
     });
     benchmark::RegisterBenchmark(("BM_generate_parity" + suffix).c_str(), BM_generate_parity, input)
         ->Unit(benchmark::kMicrosecond);
+    for (const auto& [name, bm] : {std::pair{"BM_threads_nearest", &BM_threads<mvp::NearestDepth>},
+                                   std::pair{"BM_threads_object", &BM_threads<mvp::ObjectNearest>},
+                                   std::pair{"BM_threads_parity", &BM_threads_parity}})
+      benchmark::RegisterBenchmark((name + suffix).c_str(), bm, input)
+          ->Arg(1)
+          ->Arg(2)
+          ->UseRealTime()
+          ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark(("BM_reference_dense" + suffix).c_str(), BM_reference_dense, input)
         ->Unit(benchmark::kMillisecond);
   }

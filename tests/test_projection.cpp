@@ -462,7 +462,24 @@ TEST_CASE_TEMPLATE("ProjectionBuffer keeps its storage across sweeps", Rig, MVP_
                       std::span<const mvp::Camera<M>>(cams),
                       std::span<mvp::ProjectionBuffer<S>>(spans_bufs));
   CHECK(spans_bufs[1].points().data() == before);  // reserve() pre-sized the first sweep
-  check_equal(spans_bufs[1], Oracle<mvp::StandardPixels, M>(big, cams[1]).kept);
+  const auto kept = Oracle<mvp::StandardPixels, M>(big, cams[1]).kept;
+  check_equal(spans_bufs[1], kept);
+  // The storage is left uninitialised (no zero fill); growing it, copying and moving the
+  // buffer keep the projections and their statistics.
+  REQUIRE(!kept.empty());
+  spans_bufs[1].reserve(20000);
+  CHECK(spans_bufs[1].capacity() >= 20000);
+  check_equal(spans_bufs[1], kept);
+  mvp::ProjectionBuffer<S> copy(spans_bufs[1]);
+  check_equal(copy, kept);
+  CHECK(copy.points().data() != spans_bufs[1].points().data());
+  CHECK(copy.stats() == spans_bufs[1].stats());
+  copy = spans_bufs[0];
+  CHECK(copy.size() == spans_bufs[0].size());
+  copy = spans_bufs[1];
+  const mvp::ProjectionBuffer<S> moved(std::move(copy));
+  check_equal(moved, kept);
+  CHECK(moved.stats() == spans_bufs[1].stats());
 }
 
 TEST_CASE_TEMPLATE("project_points: buffer count, zero cameras, empty cloud", S, float, double) {

@@ -42,11 +42,12 @@ void check_with_numpy(const fs::path& out, int k, std::size_t fields, std::size_
 
 }  // namespace
 
+// With --threads 3 against the library on one thread: the same bits (GeneratorConfig::threads).
 TEST_CASE("mvp generate on the nuScenes frame agrees with the library called directly") {
   const TempDir tmp("tool_nus");
   const fs::path out = tmp / "out";
   const auto r = run_tool({"generate", "--frame", mvp::test::nuscenes_frame().string(), "--out",
-                           out.string(), "--seed", "5"});
+                           out.string(), "--seed", "5", "--threads", "3"});
   INFO(r.output);
   REQUIRE(r.status == 0);
   CHECK(files_in(out) == std::vector<std::string>{".mvp-output-set", "painted_index.npy",
@@ -90,6 +91,7 @@ TEST_CASE("mvp generate on the nuScenes frame agrees with the library called dir
 
   const auto summary = nlohmann::json::parse(mvp::test::slurp(out / "summary.json"));
   CHECK(summary["parameters"]["seed"] == 5);
+  CHECK(summary["parameters"]["threads"] == 3);
   CHECK(summary["parameters"]["depth"] == "object");  // the default
   CHECK(summary["parameters"]["mask_border_px"].is_null());
   CHECK(summary["totals"]["frustum_hidden"] == lib.totals.frustum_hidden);

@@ -93,7 +93,7 @@ class PyGenerator {
   PyGenerator(const py::object& cameras, const std::optional<std::string>& depth,
               const std::string& sampler, int points_per_mask, std::uint64_t seed, bool parity,
               const std::optional<std::vector<std::string>>& classes, bool pad,
-              double max_pixel_distance)
+              double max_pixel_distance, unsigned threads)
       : cameras_(rig_cameras_of(cameras)),
         camera_objects_(py::list(py::reinterpret_borrow<py::sequence>(cameras))),
         classes_(classes ? ClassList(*classes) : ClassList()) {
@@ -106,6 +106,7 @@ class PyGenerator {
     options_.parity = parity;
     options_.num_classes = classes_.size();
     options_.max_pixel_distance = max_pixel_distance;
+    options_.threads = threads;
     try {
       tools::validate(options_);
     } catch (const Error& e) {
@@ -234,7 +235,7 @@ std::string generator_doc() {
       "Generator(cameras, depth=None, sampler='",
       defaults.sampler, "', points_per_mask=", defaults.points_per_mask,
       ", seed=0, parity=False,\n"
-      "          classes=None, pad=False, max_pixel_distance=inf)\n\n"
+      "          classes=None, pad=False, max_pixel_distance=inf, threads=1)\n\n"
       "cameras             list of Camera (a detection's camera indexes it)\n"
       "depth               depth completion: one of ",
       tools::depth_strategy_list(), "\n                    (default '", defaults.depth,
@@ -252,7 +253,9 @@ std::string generator_doc() {
       "classes             class names in id order (default the 10 nuScenes classes); sets\n"
       "                    K, the one-hot width of the outputs\n"
       "pad                 pad masks with fewer pixels than points_per_mask (as the reference)\n"
-      "max_pixel_distance  no virtual point for a sample whose depth source is farther (pixels)\n\n"
+      "max_pixel_distance  no virtual point for a sample whose depth source is farther (pixels)\n"
+      "threads             threads per call, parallel over cameras (1..256); the output is the\n"
+      "                    same for every count\n\n"
       "A Generator is immutable and may be shared by threads: generate() releases the GIL and\n"
       "each concurrent call takes its own warm workspace from the generator's pool. Raises\n"
       "mvp.Error (a ValueError) for an unknown name or a value out of range.");
@@ -266,12 +269,12 @@ void register_generator(py::module_& m) {
   py::class_<PyGenerator>(m, "Generator", doc.c_str())
       .def(py::init<const py::object&, const std::optional<std::string>&, const std::string&, int,
                     std::uint64_t, bool, const std::optional<std::vector<std::string>>&, bool,
-                    double>(),
+                    double, unsigned>(),
            py::arg("cameras"), py::arg("depth") = py::none(), py::arg("sampler") = defaults.sampler,
            py::arg("points_per_mask") = defaults.points_per_mask, py::arg("seed") = 0,
            py::arg("parity") = false, py::arg("classes") = py::none(), py::arg("pad") = false,
            py::arg("max_pixel_distance") = std::numeric_limits<double>::infinity(),
-           "See help(mvp.Generator): every argument is explained there.")
+           py::arg("threads") = 1, "See help(mvp.Generator): every argument is explained there.")
       .def("generate", &PyGenerator::generate, py::arg("points"), py::arg("detections"),
            py::arg("sweep") = 0, py::arg("samples") = py::none(), py::arg("copy") = false,
            "generate(points, detections, sweep=0, samples=None, copy=False) -> dict\n\n"
@@ -310,6 +313,7 @@ void register_generator(py::module_& m) {
       .def_property_readonly("pad", [](const PyGenerator& g) { return g.options().pad; })
       .def_property_readonly("max_pixel_distance",
                              [](const PyGenerator& g) { return g.options().max_pixel_distance; })
+      .def_property_readonly("threads", [](const PyGenerator& g) { return g.options().threads; })
       .def_property_readonly("classes", [](const PyGenerator& g) { return g.classes().names(); })
       .def("__repr__", [](const PyGenerator& g) {
         const auto& o = g.options();

@@ -1,5 +1,6 @@
-"""Threads: one Generator shared by two threads gives the serial results; generate() and
-voxelize() release the GIL while they compute."""
+"""Threads: one Generator shared by two threads gives the serial results; threads=N inside
+one call gives the results of one thread; generate() and voxelize() release the GIL while they
+compute."""
 import sys
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -26,6 +27,28 @@ def test_two_threads_equal_serial_calls(nuscenes):
             assert_identical(b[key], a[key], f"sweep {sweep}: {key}")
     # Different sweeps draw different samples (the streams depend on the sweep).
     assert not np.array_equal(serial[0]["virtual_points"], serial[2]["virtual_points"])
+
+
+def test_threads_inside_a_call_equal_one_thread(nuscenes):
+    for parity in (False, True):
+        one = mvp.Generator(nuscenes.cameras, seed=4, parity=parity)
+        assert one.threads == 1
+        a = one.generate(nuscenes.points, nuscenes.detections, sweep=2)
+        for threads in (2, 6):
+            gen = mvp.Generator(nuscenes.cameras, seed=4, parity=parity, threads=threads)
+            assert gen.threads == threads
+            b = gen.generate(nuscenes.points, nuscenes.detections, sweep=2)
+            for key in KEYS + ("virtual_uv", "virtual_depth"):
+                assert_identical(b[key], a[key], f"threads={threads} parity={parity}: {key}")
+            for key in ("input_points", "projections", "samples", "virtual_points",
+                        "frustum_hidden", "painted_points"):
+                assert b["stats"][key] == a["stats"][key], key
+    try:
+        mvp.Generator(nuscenes.cameras, threads=0)
+    except mvp.Error as e:
+        assert "threads" in str(e) and "0" in str(e)
+    else:
+        raise AssertionError("threads=0 was accepted")
 
 
 def test_voxelize_in_two_threads(nuscenes):

@@ -15,7 +15,9 @@
 #include <concepts>
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "mvp/camera/any_model.hpp"
@@ -44,6 +46,7 @@ struct CameraProjectionStats {
   std::size_t in_image = 0;           // kept
   std::size_t rejected_by_model = 0;  // depth z <= 0, or outside the model's valid domain
   std::size_t outside_image = 0;      // projected, but outside the image
+  friend bool operator==(const CameraProjectionStats&, const CameraProjectionStats&) = default;
 };
 
 template <class Scalar>
@@ -82,24 +85,54 @@ concept LaneProjection = requires(const M& m, const typename Lanes<typename M::S
 template <class Scalar>
 class ProjectionBuffer {
  public:
-  std::span<const ProjectedPoint<Scalar>> points() const { return {storage_.data(), count_}; }
+  ProjectionBuffer() = default;
+  ProjectionBuffer(const ProjectionBuffer& o) { *this = o; }
+  ProjectionBuffer(ProjectionBuffer&&) noexcept = default;
+  ProjectionBuffer& operator=(ProjectionBuffer&&) noexcept = default;
+  ProjectionBuffer& operator=(const ProjectionBuffer& o) {
+    if (this == &o) return *this;
+    storage_ = nullptr;
+    capacity_ = count_ = 0;
+    reserve_lanes(o.capacity_);
+    std::copy(o.storage_.get(), o.storage_.get() + o.count_, storage_.get());
+    count_ = o.count_;
+    accepted_ = o.accepted_;
+    stats_ = o.stats_;
+    return *this;
+  }
+
+  std::span<const ProjectedPoint<Scalar>> points() const { return {storage_.get(), count_}; }
   std::size_t size() const { return count_; }
   bool empty() const { return count_ == 0; }
   const ProjectedPoint<Scalar>& operator[](std::size_t i) const { return storage_[i]; }
   const CameraProjectionStats& stats() const { return stats_; }
-  std::size_t capacity() const { return storage_.size(); }
+  std::size_t capacity() const { return capacity_; }
   // Pre-size for sweeps of up to num_points points, so that even the first sweep does not
-  // allocate inside project_points.
+  // allocate inside project_points. Keeps the projections held.
   void reserve(std::size_t num_points) {
     // Whole blocks of lanes: the last block appends (without keeping) past the sweep's end.
-    const std::size_t lanes =
-        (num_points + Lanes<Scalar>::count - 1) / Lanes<Scalar>::count * Lanes<Scalar>::count;
-    if (storage_.size() < lanes) storage_.resize(lanes);
+    reserve_lanes((num_points + Lanes<Scalar>::count - 1) / Lanes<Scalar>::count *
+                  Lanes<Scalar>::count);
   }
 
  private:
   friend struct detail::ProjectionAccess;
-  std::vector<ProjectedPoint<Scalar>> storage_;
+  // The capacity is the worst case (every point in this camera), about 6x what a camera of a
+  // surround rig keeps. Left uninitialised (new T[n] of a trivial T, not std::vector's
+  // zero fill), so that a cold sweep only faults in the pages it writes: on a VM each page
+  // fault costs microseconds, and zero-filling 6 x 555 KB cost a one-frame run of the tool
+  // about 10 ms.
+  void reserve_lanes(std::size_t lanes) {
+    if (capacity_ >= lanes) return;
+    std::unique_ptr<ProjectedPoint<Scalar>[]> grown(new ProjectedPoint<Scalar>[lanes]);
+    if (count_ > 0) std::copy(storage_.get(), storage_.get() + count_, grown.get());
+    storage_ = std::move(grown);
+    capacity_ = lanes;
+  }
+  static_assert(std::is_trivially_default_constructible_v<ProjectedPoint<Scalar>>);
+
+  std::unique_ptr<ProjectedPoint<Scalar>[]> storage_;
+  std::size_t capacity_ = 0;
   std::size_t count_ = 0;
   std::size_t accepted_ = 0;  // during a sweep: points in front of the camera, valid for its model
   CameraProjectionStats stats_;
@@ -124,7 +157,7 @@ struct ProjectionAccess {
   }
   template <class Scalar>
   static ProjectedPoint<Scalar>* data(ProjectionBuffer<Scalar>& b) {
-    return b.storage_.data();
+    return b.storage_.get();
   }
   template <class Scalar>
   static std::size_t& count(ProjectionBuffer<Scalar>& b) {

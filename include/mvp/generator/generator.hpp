@@ -22,11 +22,16 @@
 // Memory: all scratch lives in GeneratorWorkspace and all results in GeneratorOutput, both owned
 // by the caller and reused; after the first sweep of the largest size neither allocates. The
 // generator itself is immutable: one generator may serve several threads, each with its own
-// workspace and output.
+// workspace and output. Inside one sweep, GeneratorConfig::threads > 1 runs steps 1, 2, 3b and
+// 4 of different cameras in parallel (painting, step 3, stays serial after them); every output is
+// bit for bit that of one thread. A warm workspace allocates nothing with threads either.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
+#include <memory>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -39,6 +44,7 @@
 #include "mvp/completion/occlusion.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/error.hpp"
+#include "mvp/core/helper_threads.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/core/random.hpp"
 #include "mvp/generator/frustum.hpp"
@@ -63,9 +69,38 @@ struct GeneratorConfig {
   // Neighbour search on pixel-snapped projections (floor(u) + centre) instead of the
   // continuous ones: the reference measures distances between integer pixels.
   bool snap_to_pixels = false;
+  // Threads per sweep, parallel over cameras (at most one per camera): the caller plus
+  // threads - 1 helpers, which the workspace starts on its first such sweep and keeps parked
+  // between sweeps. The output is identical for every count; 0 counts as 1.
+  unsigned threads = 1;
 };
 
 namespace detail {
+
+// One camera's scratch for steps 2-4.
+template <class Scalar, class Index>
+struct CameraScratch {
+  std::vector<std::pair<int, int>> pixels;  // per projection: (floor(u), floor(v))
+  std::vector<std::size_t> cell_start;      // projections bucketed by 32 px image cells
+  std::vector<std::uint32_t> cell_items;
+  std::vector<std::size_t> cursor;  // counting-sort fill positions
+  std::vector<std::uint8_t> owned;  // exclusive frustums: projection taken
+  FrustumBuffers<Scalar> frustum;
+  Index grid;
+  std::vector<Vec2<Scalar>> samples;
+  SamplerScratch sampler_scratch;
+  CompletionScratch<Scalar> completion_scratch;
+  CameraDepthBuffer<Scalar> depth_buffer;  // the occlusion step's z-buffer (UsesOcclusion only)
+};
+
+// What steps 2 and 4 of one camera leave for the serial steps after them.
+template <class Scalar>
+struct CameraResult {
+  std::vector<std::size_t> frustum_offsets;          // per local detection, into frustum_members
+  std::vector<std::uint32_t> frustum_members;        // projection indices, ascending per detection
+  std::vector<VirtualPoint<Scalar>> virtual_points;  // with threads > 1 (else straight to out)
+  SweepStats totals;  // this camera's share of the per-detection totals
+};
 
 // What a GeneratorWorkspace holds: the generator's scratch, reused from sweep to sweep.
 template <class Scalar, class Index>
@@ -73,24 +108,28 @@ struct GeneratorBuffers {
   std::vector<ProjectionBuffer<Scalar>> projections;  // one per camera
   std::vector<std::uint32_t> detection_order;  // detection indices grouped by camera (stable)
   std::vector<std::size_t> camera_offsets;     // cameras + 1
-  std::vector<std::pair<int, int>> pixels;     // per projection: (floor(u), floor(v))
-  std::vector<std::size_t> cell_start;         // projections bucketed by 32 px image cells
-  std::vector<std::uint32_t> cell_items;
-  std::vector<std::uint8_t> owned;             // exclusive frustums: projection taken
-  std::vector<std::size_t> frustum_offsets;    // per local detection, into frustum_members
-  std::vector<std::uint32_t> frustum_members;  // projection indices, ascending per detection
   std::vector<std::size_t> cursor;             // counting-sort fill positions
-  FrustumBuffers<Scalar> frustum;
-  Index grid;
-  std::vector<Vec2<Scalar>> samples;
-  SamplerScratch sampler_scratch;
-  CompletionScratch<Scalar> completion_scratch;
-  std::vector<std::int32_t> paint_slot;    // per input point: painted slot or -1
-  std::vector<float> paint_features;       // per slot, K + 1 values (max merge)
-  std::vector<std::int32_t> paint_best;    // per slot, best detection (highest-score merge)
-  std::vector<PointIndex> paint_points;    // per slot, the input point
-  CameraDepthBuffer<Scalar> depth_buffer;  // the occlusion step's z-buffer (UsesOcclusion only)
+  std::vector<CameraScratch<Scalar, Index>> workers;  // one, or one per camera (threads > 1)
+  std::vector<CameraResult<Scalar>> cameras;          // one per camera
+  std::unique_ptr<HelperThreads> pool;                // with threads > 1: threads - 1 helpers
+  std::vector<std::size_t> part_non_finite;           // per part of a threaded sweep
+  std::vector<std::int32_t> paint_slot;               // per input point: painted slot or -1
+  std::vector<float> paint_features;                  // per slot, K + 1 values (max merge)
+  std::vector<std::int32_t> paint_best;  // per slot, best detection (highest-score merge)
+  std::vector<PointIndex> paint_points;  // per slot, the input point
 };
+
+// Adds the totals that steps 2-4 count per detection.
+inline void add_detection_totals(SweepStats& to, const SweepStats& from) {
+  to.empty_frustums += from.empty_frustums;
+  to.frustum_points += from.frustum_points;
+  to.frustum_removed += from.frustum_removed;
+  to.frustum_hidden += from.frustum_hidden;
+  to.samples += from.samples;
+  to.virtual_points += from.virtual_points;
+  to.no_neighbor += from.no_neighbor;
+  to.unproject_failed += from.unproject_failed;
+}
 
 struct GeneratorWorkspaceAccess;
 
@@ -162,15 +201,6 @@ class VirtualPointGenerator {
     out.totals.input_points = cloud.size();
     out.totals.detections = detections.size();
 
-    // 1. Projection.
-    ws.projections.resize(cameras.size());
-    out.totals.non_finite_points = project_points<Convention, Model>(
-        cloud, cameras, std::span<ProjectionBuffer<Scalar>>(ws.projections));
-    for (std::size_t c = 0; c < cameras.size(); ++c) {
-      out.camera_stats[c] = ws.projections[c].stats();
-      out.totals.projections += ws.projections[c].size();
-    }
-
     // Detections grouped by camera, list order inside a camera (counting sort).
     ws.camera_offsets.assign(cameras.size() + 1, 0);
     for (const Detection& d : detections)
@@ -183,24 +213,90 @@ class VirtualPointGenerator {
       ws.detection_order[ws.cursor[static_cast<std::size_t>(detections[i].camera)]++] =
           static_cast<std::uint32_t>(i);
 
-    // Painting state.
+    // 1. Projection, then 2-4 per camera (frustums, occlusion z-buffer, completion and
+    // sampling). A camera's results go to its own CameraResult; with one thread its virtual
+    // points go straight to `out`.
+    const std::size_t threads = std::min<std::size_t>(config_.threads, cameras.size());
+    ws.projections.resize(cameras.size());
+    // One scratch with one thread; with several, one per camera, so that a camera always
+    // reuses its own buffers whichever thread runs it (a warm workspace stays allocation-free).
+    ws.workers.resize(threads <= 1 ? 1 : cameras.size());
+    ws.cameras.resize(cameras.size());
+    const Scalar centre = Scalar(Convention::centre);
+    auto order_of = [&](std::size_t c) {
+      return std::span<const std::uint32_t>(ws.detection_order.data() + ws.camera_offsets[c],
+                                            ws.camera_offsets[c + 1] - ws.camera_offsets[c]);
+    };
+    auto run_camera = [&](std::size_t c, detail::CameraScratch<Scalar, Index>& scratch,
+                          std::vector<VirtualPoint<Scalar>>& points) {
+      detail::CameraResult<Scalar>& r = ws.cameras[c];
+      r.totals = SweepStats{};
+      const std::span<const std::uint32_t> order = order_of(c);
+      if (order.empty()) return;
+      const ProjectionBuffer<Scalar>& proj = ws.projections[c];
+      build_frustums(proj, cameras[c].size, detections, order, scratch, r);
+      if constexpr (UsesOcclusion<Completion>)
+        build_depth_buffer(proj, cameras[c].size, detections, order, scratch);
+      generate_camera(c, cameras[c], proj, detections, order, centre, sweep, scratch, r, points,
+                      out.detection_stats);
+    };
+    if (threads <= 1) {
+      out.totals.non_finite_points = project_points<Convention, Model>(
+          cloud, cameras, std::span<ProjectionBuffer<Scalar>>(ws.projections));
+      for (std::size_t c = 0; c < cameras.size(); ++c)
+        run_camera(c, ws.workers[0], out.virtual_points);
+    } else {
+      // Part t of `threads` projects the sweep into its own stretch of the rig (one pass over
+      // the sweep per part); after a barrier the parts take cameras for steps 2-4 from a shared
+      // counter, in rig order (cameras differ in work). The virtual points are then
+      // concatenated in camera order, so the output does not depend on the thread count.
+      if (!ws.pool || ws.pool->threads() != threads)
+        ws.pool = std::make_unique<HelperThreads>(threads - 1);
+      ws.part_non_finite.assign(threads, 0);
+      std::atomic<std::size_t> next{0};
+      std::atomic<bool> projected{true};
+      PartBarrier barrier(threads);
+      ws.pool->run([&](std::size_t t) {
+        const std::size_t c0 = t * cameras.size() / threads,
+                          c1 = (t + 1) * cameras.size() / threads;
+        try {
+          ws.part_non_finite[t] = project_points<Convention, Model>(
+              cloud, cameras.subspan(c0, c1 - c0),
+              std::span<ProjectionBuffer<Scalar>>(ws.projections).subspan(c0, c1 - c0));
+        } catch (...) {
+          projected.store(false, std::memory_order_relaxed);
+          barrier.arrive_and_wait();  // the others must not wait for this part
+          throw;
+        }
+        barrier.arrive_and_wait();
+        if (!projected.load(std::memory_order_relaxed)) return;
+        for (std::size_t c; (c = next.fetch_add(1, std::memory_order_relaxed)) < cameras.size();) {
+          ws.cameras[c].virtual_points.clear();
+          run_camera(c, ws.workers[c], ws.cameras[c].virtual_points);
+        }
+      });
+      out.totals.non_finite_points = ws.part_non_finite[0];  // every part saw the whole sweep
+      std::size_t total = 0;
+      for (const auto& r : ws.cameras) total += r.virtual_points.size();
+      out.virtual_points.reserve(total);
+      for (const auto& r : ws.cameras)
+        out.virtual_points.insert(out.virtual_points.end(), r.virtual_points.begin(),
+                                  r.virtual_points.end());
+    }
+    for (std::size_t c = 0; c < cameras.size(); ++c) {
+      out.camera_stats[c] = ws.projections[c].stats();
+      out.totals.projections += ws.projections[c].size();
+    }
+    for (const auto& r : ws.cameras) detail::add_detection_totals(out.totals, r.totals);
+
+    // 3. Painting, serial: the slot array is shared by all cameras.
     if (ws.paint_slot.size() < cloud.size()) ws.paint_slot.resize(cloud.size(), -1);
     ws.paint_features.clear();
     ws.paint_best.clear();
     ws.paint_points.clear();
-
-    const Scalar centre = Scalar(Convention::centre);
-    for (std::size_t c = 0; c < cameras.size(); ++c) {
-      const std::span<const std::uint32_t> order(ws.detection_order.data() + ws.camera_offsets[c],
-                                                 ws.camera_offsets[c + 1] - ws.camera_offsets[c]);
-      if (order.empty()) continue;
-      const ProjectionBuffer<Scalar>& proj = ws.projections[c];
-      build_frustums(proj, cameras[c].size, detections, order, ws);
-      paint(proj, detections, order, ws, K1);
-      if constexpr (UsesOcclusion<Completion>)
-        build_depth_buffer(proj, cameras[c].size, detections, order, ws);
-      generate_camera(c, cameras[c], proj, detections, order, centre, sweep, ws, out);
-    }
+    for (std::size_t c = 0; c < cameras.size(); ++c)
+      if (!order_of(c).empty())
+        paint(ws.projections[c], detections, order_of(c), ws.cameras[c], ws, K1);
     finish_painting(cloud.size(), detections, ws, out, K1);
     // The semantic feature of every virtual point, one-hot(class) || score, in one pass.
     out.virtual_features.assign(out.virtual_points.size() * K1, 0.f);
@@ -222,7 +318,9 @@ class VirtualPointGenerator {
   // projection joins the first mask that contains it.
   static void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
                              std::span<const Detection> detections,
-                             std::span<const std::uint32_t> order, Buffers& ws) {
+                             std::span<const std::uint32_t> order,
+                             detail::CameraScratch<Scalar, Index>& ws,
+                             detail::CameraResult<Scalar>& r) {
     constexpr int shift = 5;  // 32-pixel cells
     const int cols = (size.width + (1 << shift) - 1) >> shift;
     const int rows = (size.height + (1 << shift) - 1) >> shift;
@@ -244,10 +342,10 @@ class VirtualPointGenerator {
     }
     if constexpr (Frustum::exclusive) ws.owned.assign(n, 0);
 
-    ws.frustum_offsets.resize(order.size() + 1);
-    ws.frustum_members.clear();
+    r.frustum_offsets.resize(order.size() + 1);
+    r.frustum_members.clear();
     for (std::size_t k = 0; k < order.size(); ++k) {
-      ws.frustum_offsets[k] = ws.frustum_members.size();
+      r.frustum_offsets[k] = r.frustum_members.size();
       const InstanceMask& mask = detections[order[k]].mask;
       const PixelBox box = mask.box();
       if (box.empty()) continue;
@@ -259,21 +357,21 @@ class VirtualPointGenerator {
             if constexpr (Frustum::exclusive)
               if (ws.owned[j]) continue;
             if (!mask.contains(ws.pixels[j].first, ws.pixels[j].second)) continue;
-            ws.frustum_members.push_back(j);
+            r.frustum_members.push_back(j);
             if constexpr (Frustum::exclusive) ws.owned[j] = 1;
           }
         }
-      std::sort(ws.frustum_members.begin() + static_cast<long>(ws.frustum_offsets[k]),
-                ws.frustum_members.end());
+      std::sort(r.frustum_members.begin() + static_cast<long>(r.frustum_offsets[k]),
+                r.frustum_members.end());
     }
-    ws.frustum_offsets[order.size()] = ws.frustum_members.size();
+    r.frustum_offsets[order.size()] = r.frustum_members.size();
   }
 
   // The occlusion step's z-buffer of one camera, over the region of its masks.
-  void build_depth_buffer(const ProjectionBuffer<Scalar>& proj, ImageSize size,
-                          std::span<const Detection> detections,
-                          std::span<const std::uint32_t> order,
-                          Buffers& ws) const requires UsesOcclusion<Completion> {
+  void build_depth_buffer(
+      const ProjectionBuffer<Scalar>& proj, ImageSize size, std::span<const Detection> detections,
+      std::span<const std::uint32_t> order,
+      detail::CameraScratch<Scalar, Index>& ws) const requires UsesOcclusion<Completion> {
     PixelBox region;
     for (const std::uint32_t det : order) {
       const PixelBox b = detections[det].mask.box();
@@ -286,12 +384,13 @@ class VirtualPointGenerator {
   }
 
   void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
-             std::span<const std::uint32_t> order, Buffers& ws, std::size_t K1) const {
+             std::span<const std::uint32_t> order, const detail::CameraResult<Scalar>& r,
+             Buffers& ws, std::size_t K1) const {
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::uint32_t det = order[k];
       const Detection& d = detections[det];
-      for (std::size_t m = ws.frustum_offsets[k]; m < ws.frustum_offsets[k + 1]; ++m) {
-        const PointIndex p = proj[ws.frustum_members[m]].index;
+      for (std::size_t m = r.frustum_offsets[k]; m < r.frustum_offsets[k + 1]; ++m) {
+        const PointIndex p = proj[r.frustum_members[m]].index;
         std::int32_t& slot = ws.paint_slot[static_cast<std::size_t>(p)];
         if (slot < 0) {
           slot = static_cast<std::int32_t>(ws.paint_points.size());
@@ -344,18 +443,20 @@ class VirtualPointGenerator {
   void generate_camera(std::size_t c, const CameraType& camera,
                        const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
                        std::span<const std::uint32_t> order, Scalar centre, std::uint64_t sweep,
-                       Buffers& ws, GeneratorOutput<Scalar>& out) const {
+                       detail::CameraScratch<Scalar, Index>& ws, detail::CameraResult<Scalar>& r,
+                       std::vector<VirtualPoint<Scalar>>& points,
+                       std::span<DetectionStats> stats) const {
     const Rigid3<Scalar> lidar_from_cam = camera.cam_from_lidar.inverse();
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::uint32_t det = order[k];
       const Detection& d = detections[det];
-      DetectionStats& st = out.detection_stats[det];
+      DetectionStats& st = stats[det];
       st.mask_pixels = d.mask.num_pixels();
 
       FrustumBuffers<Scalar>& f = ws.frustum;
       f.clear();
-      for (std::size_t m = ws.frustum_offsets[k]; m < ws.frustum_offsets[k + 1]; ++m) {
-        const ProjectedPoint<Scalar>& p = proj[ws.frustum_members[m]];
+      for (std::size_t m = r.frustum_offsets[k]; m < r.frustum_offsets[k + 1]; ++m) {
+        const ProjectedPoint<Scalar>& p = proj[r.frustum_members[m]];
         if constexpr (UsesOcclusion<Completion>)
           if (ws.depth_buffer.hidden(p.u, p.v, p.depth)) {
             st.frustum_hidden++;
@@ -372,12 +473,12 @@ class VirtualPointGenerator {
       st.frustum_points = f.size() + st.frustum_hidden;
       st.frustum_removed = st.frustum_hidden +
                            detail::prepare_frustum(completion_, f, d.mask, ws.completion_scratch);
-      out.totals.frustum_points += st.frustum_points;
-      out.totals.frustum_removed += st.frustum_removed;
-      out.totals.frustum_hidden += st.frustum_hidden;
+      r.totals.frustum_points += st.frustum_points;
+      r.totals.frustum_removed += st.frustum_removed;
+      r.totals.frustum_hidden += st.frustum_hidden;
       if (f.size() == 0) {
         st.empty_frustum = true;
-        out.totals.empty_frustums++;
+        r.totals.empty_frustums++;
         continue;
       }
       ws.grid.build(std::span<const Vec2<Scalar>>(f.uv));
@@ -387,7 +488,7 @@ class VirtualPointGenerator {
       SplitMix64 rng = SplitMix64::stream(config_.seed, det, sweep);
       sampler_.sample(d.mask, det, centre, rng, ws.sampler_scratch, ws.samples);
       st.samples = ws.samples.size();
-      out.totals.samples += st.samples;
+      r.totals.samples += st.samples;
 
       for (const Vec2<Scalar>& uv : ws.samples) {
         const auto est = completion_.estimate(view, ws.grid, uv, ws.completion_scratch);
@@ -400,14 +501,14 @@ class VirtualPointGenerator {
           st.unproject_failed++;
           continue;
         }
-        out.virtual_points.push_back(VirtualPoint<Scalar>{
+        points.push_back(VirtualPoint<Scalar>{
             lidar_from_cam * *p_cam, uv, est->depth, est->pixel_distance, est->source,
             static_cast<std::int32_t>(c), static_cast<std::int32_t>(det)});
         st.virtual_points++;
       }
-      out.totals.virtual_points += st.virtual_points;
-      out.totals.no_neighbor += st.no_neighbor;
-      out.totals.unproject_failed += st.unproject_failed;
+      r.totals.virtual_points += st.virtual_points;
+      r.totals.no_neighbor += st.no_neighbor;
+      r.totals.unproject_failed += st.unproject_failed;
     }
   }
 

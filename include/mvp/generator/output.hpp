@@ -33,6 +33,7 @@ struct DetectionStats {
   std::size_t no_neighbor = 0;  // samples without a usable neighbour in range
   std::size_t unproject_failed = 0;
   bool empty_frustum = false;  // no lidar point left in the mask: nothing generated
+  friend bool operator==(const DetectionStats&, const DetectionStats&) = default;
 };
 
 struct SweepStats {
@@ -49,6 +50,7 @@ struct SweepStats {
   std::size_t no_neighbor = 0;
   std::size_t unproject_failed = 0;
   std::size_t painted_points = 0;
+  friend bool operator==(const SweepStats&, const SweepStats&) = default;
 };
 
 template <class Scalar>

@@ -81,6 +81,7 @@ int run_generate(const GenerateOptions& o) {
         {"mask_border_px",
          po.mask_border_px ? OrderedJson(*po.mask_border_px) : OrderedJson(nullptr)},
         {"painted_fields", painted},
+        {"threads", po.threads},
         {"draw", o.draw}};
     OrderedJson summary =
         make_summary(params, result, camera_names, dets.detections, dets.sources, o.classes, &dets);

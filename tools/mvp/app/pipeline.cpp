@@ -45,9 +45,11 @@ void with_generator(const PipelineOptions& o, const GivenSamples<float>* given, 
   GeneratorConfig config;
   config.seed = o.seed;
   config.num_classes = o.num_classes;
+  config.threads = o.threads;
   if (o.parity) {
     config = parity_config(o.seed);
     config.num_classes = o.num_classes;
+    config.threads = o.threads;
     if (given)
       f(ParityGenerator<Model, GivenSampler<float>>(GivenSampler<float>(*given),
                                                     NearestDepth(o.max_pixel_distance), config));
@@ -99,6 +101,7 @@ std::string sampler_list() {
 void validate(const PipelineOptions& o) {
   if (o.points_per_mask < 1 || o.points_per_mask > 1000000)
     detail::fail("--points-per-mask: ", o.points_per_mask, " (must be 1..1000000)");
+  if (o.threads < 1 || o.threads > 256) detail::fail("--threads: ", o.threads, " (must be 1..256)");
   with_completion(o, [](auto) {});
   with_sampler(o, [](auto) {});
   if (o.parity && o.depth != NearestDepth::name)

@@ -41,7 +41,8 @@ struct PipelineOptions {
   int num_classes = 10;
   double max_pixel_distance = std::numeric_limits<double>::infinity();
   std::optional<int> mask_border_px =
-      std::nullopt;  // StrategyOptions::mask_border_px (unset: the default)
+      std::nullopt;      // StrategyOptions::mask_border_px (unset: the default)
+  unsigned threads = 1;  // GeneratorConfig::threads, 1..256: the output is the same for any
 };
 
 struct PipelineResult {

@@ -23,6 +23,9 @@ std::vector<OptionSpec> pipeline_option_specs() {
       {"max-pixel-distance", "PX",
        "no virtual point for a sample whose depth source is farther than PX pixels (default: no "
        "limit)"},
+      {"threads", "N",
+       "threads per sweep, parallel over cameras (default 1, at most 256); the output is the "
+       "same for every N"},
   };
 }
 
@@ -38,6 +41,7 @@ PipelineOptions pipeline_options(const Args& args) {
   po.seed = args.uint64_or("seed", 0);
   po.max_pixel_distance = args.number_or("max-pixel-distance", po.max_pixel_distance);
   po.mask_border_px = mask_border_option(args);
+  po.threads = unsigned(args.integer_or("threads", 1, 1, 256));
   if (!(po.max_pixel_distance > 0))
     detail::fail("--max-pixel-distance: ", po.max_pixel_distance, " (must be > 0)");
   return po;
