@@ -2,7 +2,9 @@
 # Compares the voxel pooling of the working tree with that of a git revision, in one process:
 #   bash scripts/bench-pooling-ab.sh REV [Google Benchmark flags...]
 # MVP_AB_VARIANT=projection compares the batch projection instead (bench/ab/projection_variant.cpp,
-# the nuScenes frame of data/), into build/projection-ab.
+# the nuScenes frame of data/), into build/projection-ab; MVP_AB_VARIANT=coco_rle compares COCO RLE
+# decoding (bench/ab/coco_rle_variant.cpp, the same frame's masks as counts, written first by
+# bench/ab/coco_rle_masks.py), into build/coco_rle-ab.
 # Builds bench/ab/pooling_variant.cpp twice (REV's include/ as namespace mvp_base, the working
 # tree's as mvp_work) into build/pooling-ab/pooling_ab, runs it on CPU 0 (MVP_AB_CPU) with the
 # two versions' repetitions randomly interleaved, and prints per benchmark the median of each
@@ -24,6 +26,10 @@ c++ "${flags[@]}" -Dmvp=mvp_work -DMVP_AB_TAG='"work"' -I"$root/include" \
 wait %1  # separate waits: under set -e, a failed compile on the left of && would not stop us
 wait %2
 c++ "$out/base.o" "$out/work.o" -o "$out/${variant}_ab" -lbenchmark_main -lbenchmark -lpthread
+if [ "$variant" = coco_rle ]; then
+  /usr/bin/python3 "$root/bench/ab/coco_rle_masks.py" "${MVP_DATA_DIR:-$root/data}" "$out/masks.txt"
+  export MVP_AB_RLE=$out/masks.txt
+fi
 MVP_DATA_DIR=${MVP_DATA_DIR:-$root/data} taskset -c "${MVP_AB_CPU:-0}" "$out/${variant}_ab" --benchmark_enable_random_interleaving=true \
   --benchmark_repetitions=20 --benchmark_min_time=0.1 --benchmark_report_aggregates_only=true \
   --benchmark_out="$out/result.json" --benchmark_out_format=json "$@" >/dev/null 2>"$out/context.txt"

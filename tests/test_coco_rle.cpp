@@ -409,21 +409,45 @@ TEST_CASE("coco_rle_from_json: the JSON entry, every value range-checked before 
   CHECK(error("[1]") == w + ": expected {\"size\": [height, width], \"counts\": ...}");
 }
 
-TEST_CASE("COCO RLE decoding's bit helpers: 64 x 64 transpose and bit ranges, by brute force") {
-  std::mt19937_64 rng(5);
-  for (int round = 0; round < 20; ++round) {
-    std::uint64_t a[64], t[64];
-    for (auto& w : a) w = round == 0 ? 0x8000000000000001ull : rng();
-    std::copy(a, a + 64, t);
-    mvp::io::detail::transpose_64x64(t);
-    for (int r = 0; r < 64; ++r)
-      for (int c = 0; c < 64; ++c) REQUIRE(((t[r] >> c) & 1) == ((a[c] >> r) & 1));
-  }
-  for (std::size_t begin = 0; begin < 200; begin += 7)
-    for (std::size_t end = begin; end <= 200; end += 13) {
-      std::uint64_t w[4] = {0, 0, 0, 0};
-      mvp::io::detail::set_bit_range(w, begin, end);
-      for (std::size_t i = 0; i < 256; ++i)
-        REQUIRE(((w[i / 64] >> (i % 64)) & 1) == (i >= begin && i < end ? 1u : 0u));
+TEST_CASE("COCO RLE decoding of structured masks, against the brute-force encoder") {
+  // Patterns where consecutive columns differ in every row (vertical stripes, checkerboards),
+  // in none (horizontal stripes), at single rows (diagonals), at the image's edges (borders,
+  // corners, full), and empty columns between runs: the decoder's column XOR and the closing
+  // of runs at the last column are exercised, not only the random densities above.
+  using Pattern = bool (*)(int x, int y, int w, int h);
+  const std::vector<std::pair<const char*, Pattern>> patterns = {
+      {"horizontal stripes", [](int, int y, int, int) { return y % 2 == 0; }},
+      {"vertical stripes", [](int x, int, int, int) { return x % 2 == 1; }},
+      {"checkerboard", [](int x, int y, int, int) { return (x + y) % 2 == 0; }},
+      {"full", [](int, int, int, int) { return true; }},
+      {"corners",
+       [](int x, int y, int w, int h) { return (x == 0 || x == w - 1) && (y == 0 || y == h - 1); }},
+      {"border",
+       [](int x, int y, int w, int h) { return x == 0 || y == 0 || x == w - 1 || y == h - 1; }},
+      {"diagonal", [](int x, int y, int, int h) { return y == x % h; }},
+      {"columns 3 apart", [](int x, int, int, int) { return x % 3 == 0; }},
+      {"last column", [](int x, int, int w, int) { return x == w - 1; }},
+      {"disc",
+       [](int x, int y, int w, int h) {
+         const double dx = x - w / 2.0, dy = y - h / 2.0;
+         return dx * dx + dy * dy < 0.2 * w * h;
+       }},
+  };
+  mvp::io::CocoRleScratch scratch;
+  for (const mvp::ImageSize size :
+       {mvp::ImageSize{1, 1}, {1, 4}, {4, 1}, {2, 2}, {64, 65}, {97, 33}, {33, 97}}) {
+    for (const auto& [name, inside] : patterns) {
+      CAPTURE(name);
+      CAPTURE(size.width);
+      CAPTURE(size.height);
+      std::vector<std::pair<int, int>> px;
+      for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x)
+          if (inside(x, y, size.width, size.height)) px.emplace_back(x, y);
+      const Bitmap b = bitmap_with(size, px);
+      const Counts counts = oracle_counts(b);
+      CHECK(mvp::io::coco_rle_decode({size, counts}, "pattern", scratch) == mask_of(b));
+      CHECK(mvp::io::coco_rle_encode(mask_of(b), scratch).counts == counts);
     }
+  }
 }

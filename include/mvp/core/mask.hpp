@@ -137,6 +137,8 @@ class InstanceMask {
 class MaskBuilder {
  public:
   explicit MaskBuilder(ImageSize image_size) : image_size_(image_size) {}
+  // Room for `runs` runs before build() (no effect on the result).
+  void reserve(std::size_t runs) { runs_.reserve(runs); }
   void add_run(int y, int x_begin, int x_end) {
     if (x_begin >= x_end) return;
     const ImageSize s = image_size_;

@@ -12,12 +12,14 @@
 //     follow, and the last group's bit 0x10 is its sign. Each group is written as the character
 //     48 + group, so the alphabet is '0' (48) to 'o' (111).
 //
-// InstanceMask stores row runs, so both directions transpose; they go through bit matrices of
-// the mask's bounding box held in a caller-owned CocoRleScratch, which is reused across calls
-// (it allocates only when a box is larger than any before). Decoding sets each column's runs as
-// bit ranges of a column-major matrix and transposes it into rows in 64 x 64 tiles (tiles
-// without a pixel are skipped), so its cost is O(number of counts + box area / 64) word
-// operations, never per pixel and never a full image; encoding is O(counts + mask pixels).
+// InstanceMask stores row runs, so both directions transpose, with buffers held in a
+// caller-owned CocoRleScratch that is reused across calls (it allocates only when a mask needs
+// more than any before). Decoding goes straight to row runs: it walks the columns in order, and
+// the rows where a column's runs differ from the previous column's (the XOR of their sorted
+// boundaries) open or close a row run; one counting sort by row then gives the row-major order.
+// Its cost is O(counts + rows toggled), about the mask's outline: never per pixel of the mask's
+// area, never a full image. Encoding goes through a column-major bit matrix of the mask's box,
+// O(counts + mask pixels).
 //
 // Errors (negative counts, counts not summing to height * width, characters outside the
 // alphabet, a truncated string, a size beyond 32768 x 32768 or one that differs from the
@@ -25,6 +27,7 @@
 // mvp::Error; every message starts with the caller's `what` (for example
 // "detections.json: CAM_FRONT[3].segmentation") and names the field.
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cstdint>
 #include <limits>
@@ -47,10 +50,16 @@ struct CocoRle {
   friend bool operator==(const CocoRle&, const CocoRle&) = default;
 };
 
-// Reusable transposition buffers (bit matrices of the mask's box).
+// Reusable buffers of coco_rle_decode and coco_rle_encode.
 struct CocoRleScratch {
-  std::vector<std::uint64_t> bits;     // row-major (encode: column-major)
-  std::vector<std::uint64_t> columns;  // decode: column-major, before the transpose
+  std::vector<std::uint64_t> bits;  // encode: the box's bit matrix, column-major
+  // decode:
+  std::vector<std::int32_t> open;  // per image row: its open run's start, or -1
+  bool open_dirty = false;         // a decode stopped by an exception left `open` unreset
+  std::vector<std::int32_t> prev, cur, toggled;     // sorted run boundaries of columns
+  std::vector<std::array<std::int32_t, 3>> closed;  // (row, x_begin, x_end), by closing column
+  std::vector<std::uint32_t> row_start;             // counting sort of `closed` by row
+  std::vector<std::array<std::int32_t, 2>> sorted;  // (x_begin, x_end), row-major
 };
 
 // The compressed counts string of pycocotools' rleToString.
@@ -150,35 +159,6 @@ void for_each_bit_run(const std::uint64_t* bits, std::size_t n, F&& f) {
   }
 }
 
-// Sets bits [begin, end) of the bit string `words` (bit i is bit i % 64 of word i / 64).
-inline void set_bit_range(std::uint64_t* words, std::size_t begin, std::size_t end) {
-  if (begin >= end) return;
-  const std::size_t first = begin / 64, last = (end - 1) / 64;
-  const std::uint64_t head = ~std::uint64_t{0} << (begin % 64);
-  const std::uint64_t tail = ~std::uint64_t{0} >> (63 - (end - 1) % 64);
-  if (first == last) {
-    words[first] |= head & tail;
-    return;
-  }
-  words[first] |= head;
-  for (std::size_t w = first + 1; w < last; ++w) words[w] = ~std::uint64_t{0};
-  words[last] |= tail;
-}
-
-// In-place transpose of a 64 x 64 bit matrix: afterwards bit c of a[r] is what bit r of a[c]
-// was. Six rounds of block swaps (32 x 32 blocks, then 16 x 16 inside them, ... 1 x 1), after
-// Hacker's Delight, section 7-3.
-inline void transpose_64x64(std::uint64_t* a) {
-  std::uint64_t m = 0x00000000FFFFFFFFull;
-  for (unsigned j = 32; j != 0; j >>= 1, m ^= m << j) {
-    for (unsigned k = 0; k < 64; k = ((k | j) + 1) & ~j) {
-      const std::uint64_t t = ((a[k] >> j) ^ a[k | j]) & m;
-      a[k] ^= t << j;
-      a[k | j] ^= t;
-    }
-  }
-}
-
 inline void check_coco_counts(const CocoRle& rle, std::string_view what) {
   if (rle.size.width < 0 || rle.size.height < 0)
     mvp::detail::fail(what, ": size = [", rle.size.height, ", ", rle.size.width, "] is negative");
@@ -207,68 +187,112 @@ inline InstanceMask coco_rle_decode(const CocoRle& rle, std::string_view what,
                                     CocoRleScratch& scratch) {
   detail::check_coco_counts(rle, what);
   const ImageSize size = rle.size;
-  const auto h = static_cast<std::int64_t>(size.height);
+  const std::int32_t h = size.height;
   MaskBuilder builder(size);
-  // Pass 1: bounding box of the 1-runs. A run of linear indices [a, b) covers columns a / h to
-  // (b - 1) / h; if it spans several columns it reaches both row 0 and row h - 1.
-  std::int64_t x0 = std::numeric_limits<std::int64_t>::max(), x1 = -1;
-  std::int64_t y0 = std::numeric_limits<std::int64_t>::max(), y1 = -1;
-  std::int64_t pos = 0;
-  for (std::size_t i = 0; i < rle.counts.size(); pos += rle.counts[i], ++i) {
-    if (i % 2 == 0 || rle.counts[i] == 0) continue;
-    const std::int64_t a = pos, b = pos + rle.counts[i] - 1;  // inclusive
-    x0 = std::min(x0, a / h);
-    x1 = std::max(x1, b / h);
-    if (a / h == b / h) {
-      y0 = std::min(y0, a % h);
-      y1 = std::max(y1, b % h);
-    } else {
-      y0 = 0;
-      y1 = h - 1;
-    }
-  }
-  if (x1 < 0) return std::move(builder).build();
-  const auto box_w = static_cast<std::size_t>(x1 - x0 + 1);
-  const auto box_h = static_cast<std::size_t>(y1 - y0 + 1);
-  const std::size_t col_words = (box_h + 63) / 64;  // per box column, column-major
-  const std::size_t row_words = (box_w + 63) / 64;  // per box row, row-major
-  // Pass 2: each column's runs as bit ranges; columns padded to whole 64-column tiles.
-  scratch.columns.assign(row_words * 64 * col_words, 0);
-  pos = 0;
-  for (std::size_t i = 0; i < rle.counts.size(); pos += rle.counts[i], ++i) {
-    if (i % 2 == 0) continue;
-    for (std::int64_t k = pos; k < pos + rle.counts[i];) {
-      const std::int64_t x = k / h, y = k % h;
-      const std::int64_t y_end = std::min(h, y + (pos + rle.counts[i] - k));
-      detail::set_bit_range(scratch.columns.data() + static_cast<std::size_t>(x - x0) * col_words,
-                            static_cast<std::size_t>(y - y0), static_cast<std::size_t>(y_end - y0));
-      k += y_end - y;
-    }
-  }
-  // Pass 3: transpose into rows, 64 x 64 tiles at a time (rows padded to whole tiles).
-  scratch.bits.assign(col_words * 64 * row_words, 0);
-  std::uint64_t tile[64];
-  for (std::size_t tx = 0; tx < row_words; ++tx) {
-    for (std::size_t ty = 0; ty < col_words; ++ty) {
-      std::uint64_t any = 0;
-      for (std::size_t c = 0; c < 64; ++c) {
-        tile[c] = scratch.columns[(tx * 64 + c) * col_words + ty];
-        any |= tile[c];
+  if (size.width == 0 || h == 0) return std::move(builder).build();
+  // scratch.open is -1 for every row between calls (each call closes all the runs it opens);
+  // only a call cut short by an exception leaves it dirty.
+  if (scratch.open_dirty || scratch.open.size() < static_cast<std::size_t>(h))
+    scratch.open.assign(std::max(scratch.open.size(), static_cast<std::size_t>(h)), -1);
+  scratch.open_dirty = true;
+  scratch.prev.clear();
+  scratch.cur.clear();
+  scratch.closed.clear();
+  std::int32_t y_lo = h, y_hi = 0;  // rows of the pieces seen: [y_lo, y_hi)
+  // Boundaries are row numbers: a column's 1-runs [b0, b1), [b2, b3), ... as b0 < b1 < b2 ...
+  // (runs that touch inside a column are merged, so every boundary is a change). When column
+  // x ends, the rows in the XOR of its boundaries and the previous column's changed: each
+  // opens a row run at x (not open before) or closes its run at x (open before).
+  auto end_column = [&](std::int32_t x) {
+    std::vector<std::int32_t>& t = scratch.toggled;
+    t.clear();
+    const std::vector<std::int32_t>& p = scratch.prev;
+    const std::vector<std::int32_t>& c = scratch.cur;
+    std::size_t i = 0, j = 0;
+    while (i < p.size() || j < c.size()) {
+      if (j == c.size() || (i < p.size() && p[i] < c[j])) {
+        t.push_back(p[i++]);
+      } else if (i == p.size() || c[j] < p[i]) {
+        t.push_back(c[j++]);
+      } else {
+        ++i;  // the same boundary in both columns: no change there
+        ++j;
       }
-      if (any == 0) continue;
-      detail::transpose_64x64(tile);
-      for (std::size_t r = 0; r < 64; ++r) scratch.bits[(ty * 64 + r) * row_words + tx] = tile[r];
+    }
+    for (std::size_t k = 0; k + 1 < t.size(); k += 2)
+      for (std::int32_t y = t[k]; y < t[k + 1]; ++y) {
+        std::int32_t& start = scratch.open[static_cast<std::size_t>(y)];
+        if (start < 0) {
+          start = x;
+        } else {
+          scratch.closed.push_back({y, start, x});
+          start = -1;
+        }
+      }
+    std::swap(scratch.prev, scratch.cur);
+    scratch.cur.clear();
+  };
+  // The 1-runs, split into their pieces per column, arrive in increasing (column, row). The
+  // position (x, y) advances without a division per count (most counts stay within a column
+  // or reach the next one).
+  std::int64_t x = 0, y = 0;  // where the next count starts: column x, row y
+  std::int32_t column = 0;    // the column being gathered in scratch.cur
+  for (std::size_t i = 0; i < rle.counts.size(); ++i) {
+    std::int64_t rest = rle.counts[i];
+    if (i % 2 == 0 || rest == 0) {
+      y += rest;
+      if (y >= 2 * std::int64_t{h}) {
+        x += y / h;
+        y %= h;
+      } else if (y >= h) {
+        ++x;
+        y -= h;
+      }
+      continue;
+    }
+    while (rest > 0) {
+      const std::int64_t take = std::min<std::int64_t>(rest, h - y);
+      const auto xc = static_cast<std::int32_t>(x);
+      const auto y0 = static_cast<std::int32_t>(y), y1 = static_cast<std::int32_t>(y + take);
+      if (xc != column) {
+        end_column(column);
+        if (xc > column + 1) end_column(column + 1);  // an empty column between: all close
+        column = xc;
+      }
+      if (!scratch.cur.empty() && scratch.cur.back() == y0)
+        scratch.cur.back() = y1;  // touches the previous run of this column
+      else
+        scratch.cur.insert(scratch.cur.end(), {y0, y1});
+      y_lo = std::min(y_lo, y0);
+      y_hi = std::max(y_hi, y1);
+      rest -= take;
+      y += take;
+      if (y == h) {
+        y = 0;
+        ++x;
+      }
     }
   }
-  // Pass 4: row runs from the bit rows.
-  for (std::size_t r = 0; r < box_h; ++r) {
-    const std::uint64_t* row = scratch.bits.data() + r * row_words;
-    const int y = static_cast<int>(y0) + static_cast<int>(r);
-    detail::for_each_bit_run(row, box_w, [&](std::size_t begin, std::size_t end) {
-      builder.add_run(y, static_cast<int>(x0) + static_cast<int>(begin),
-                      static_cast<int>(x0) + static_cast<int>(end));
-    });
-  }
+  end_column(column);
+  if (!scratch.prev.empty()) end_column(column + 1);  // close the last column's runs
+  scratch.open_dirty = false;
+  if (scratch.closed.empty()) return std::move(builder).build();
+  // Row-major order: a stable counting sort by row (over the mask's rows only) keeps each
+  // row's runs in closing order, which is increasing x.
+  const auto rows = static_cast<std::size_t>(y_hi - y_lo);
+  scratch.row_start.assign(rows + 1, 0);
+  for (const auto& r : scratch.closed)
+    scratch.row_start[static_cast<std::size_t>(r[0] - y_lo) + 1]++;
+  for (std::size_t r = 0; r < rows; ++r) scratch.row_start[r + 1] += scratch.row_start[r];
+  scratch.sorted.resize(scratch.closed.size());
+  for (const auto& r : scratch.closed)
+    scratch.sorted[scratch.row_start[static_cast<std::size_t>(r[0] - y_lo)]++] = {r[1], r[2]};
+  builder.reserve(scratch.closed.size());
+  std::size_t k = 0;
+  for (std::size_t r = 0; r < rows; ++r)
+    for (const std::size_t row_end = scratch.row_start[r]; k < row_end; ++k)
+      builder.add_run(y_lo + static_cast<std::int32_t>(r), scratch.sorted[k][0],
+                      scratch.sorted[k][1]);
   return std::move(builder).build();
 }
 
