@@ -4,7 +4,8 @@
 # MVP_AB_VARIANT=projection compares the batch projection instead (bench/ab/projection_variant.cpp,
 # the nuScenes frame of data/), into build/projection-ab; MVP_AB_VARIANT=coco_rle compares COCO RLE
 # decoding (bench/ab/coco_rle_variant.cpp, the same frame's masks as counts, written first by
-# bench/ab/coco_rle_masks.py), into build/coco_rle-ab.
+# bench/ab/coco_rle_masks.py), into build/coco_rle-ab; MVP_AB_VARIANT=generator the whole generator
+# per strategy on that frame (bench/ab/generator_variant.cpp, same masks), into build/generator-ab.
 # Builds bench/ab/pooling_variant.cpp twice (REV's include/ as namespace mvp_base, the working
 # tree's as mvp_work) into build/pooling-ab/pooling_ab, runs it on CPU 0 (MVP_AB_CPU) with the
 # two versions' repetitions randomly interleaved, and prints per benchmark the median of each
@@ -26,7 +27,7 @@ c++ "${flags[@]}" -Dmvp=mvp_work -DMVP_AB_TAG='"work"' -I"$root/include" \
 wait %1  # separate waits: under set -e, a failed compile on the left of && would not stop us
 wait %2
 c++ "$out/base.o" "$out/work.o" -o "$out/${variant}_ab" -lbenchmark_main -lbenchmark -lpthread
-if [ "$variant" = coco_rle ]; then
+if [ "$variant" = coco_rle ] || [ "$variant" = generator ]; then
   /usr/bin/python3 "$root/bench/ab/coco_rle_masks.py" "${MVP_DATA_DIR:-$root/data}" "$out/masks.txt"
   export MVP_AB_RLE=$out/masks.txt
 fi

@@ -1,21 +1,18 @@
 // One library version's COCO RLE decoding, for scripts/bench-pooling-ab.sh with
 // MVP_AB_VARIANT=coco_rle: compiled once per version with that version's include directory and
 // its namespace renamed, both linked into one binary (see pooling_variant.cpp for why).
-// The input is the nuScenes frame's 79 derived masks as column-major counts, written by
-// bench/ab/coco_rle_masks.py into the file MVP_AB_RLE names (the script does this first).
+// The input is the nuScenes frame's 78 derived masks as column-major counts
+// (bench/ab/nuscenes_input.hpp).
 //   decode: counts -> InstanceMask for all masks of the sweep, scratch reused;
 //   decode_string: the same from pycocotools' compressed strings (decompress, then decode).
 #include <benchmark/benchmark.h>
 
 #include <cstdint>
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
-#include "mvp/core/error.hpp"
 #include "mvp/io/coco_rle.hpp"
+#include "nuscenes_input.hpp"
 
 #ifndef MVP_AB_TAG
 #error "define MVP_AB_TAG, the version's name in the benchmark names"
@@ -23,30 +20,19 @@
 
 namespace {
 
+// The masks, and their compressed strings (coco_rle_compress of each).
 struct Masks {
   std::vector<mvp::io::CocoRle> rle;
-  std::vector<std::string> strings;  // coco_rle_compress of each
+  std::vector<std::string> strings;
 };
 
 const Masks& masks() {
   static const Masks m = [] {
-    const char* path = std::getenv("MVP_AB_RLE");
-    if (path == nullptr) throw mvp::Error("MVP_AB_RLE: not set (bench/ab/coco_rle_masks.py)");
-    std::ifstream in(path);
-    if (!in) throw mvp::Error(std::string("MVP_AB_RLE: cannot read '") + path + "'");
     Masks out;
-    for (std::string line; std::getline(in, line);) {
-      std::istringstream s(line);
-      mvp::io::CocoRle r;
-      std::size_t n = 0;
-      s >> r.size.height >> r.size.width >> n;
-      r.counts.resize(n);
-      for (auto& c : r.counts) s >> c;
-      if (!s) throw mvp::Error(std::string("MVP_AB_RLE: malformed line in '") + path + "'");
-      out.strings.push_back(mvp::io::coco_rle_compress(r.counts, "bench"));
-      out.rle.push_back(std::move(r));
+    for (const auto& mask : ab_input::masks()) {
+      out.rle.push_back(mask.rle);
+      out.strings.push_back(mvp::io::coco_rle_compress(mask.rle.counts, "bench"));
     }
-    if (out.rle.empty()) throw mvp::Error(std::string("MVP_AB_RLE: no masks in '") + path + "'");
     return out;
   }();
   return m;

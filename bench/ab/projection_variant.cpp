@@ -4,8 +4,6 @@
 // The nuScenes frame of data/ (MVP_DATA_DIR) into its 6 cameras, per model and precision.
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
-#include <filesystem>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -13,8 +11,7 @@
 #include "mvp/camera/camera.hpp"
 #include "mvp/camera/models.hpp"
 #include "mvp/camera/projection.hpp"
-#include "mvp/io/calib.hpp"
-#include "mvp/io/lidar_bin.hpp"
+#include "nuscenes_input.hpp"
 
 #ifndef MVP_AB_TAG
 #error "define MVP_AB_TAG, the version's name in the benchmark names"
@@ -22,28 +19,8 @@
 
 namespace {
 
-struct Frame {
-  mvp::io::FrameCalib calib;
-  std::vector<float> xyzir;
-  std::size_t n = 0, fields = 0;
-};
-
-const Frame& frame() {
-  static const Frame f = [] {
-    const char* env = std::getenv("MVP_DATA_DIR");
-    const std::filesystem::path dir =
-        std::filesystem::path(env ? env : "data") / "nuscenes" / "ca9a282c9e77460f8360f564131a8af5";
-    Frame out;
-    out.calib = mvp::io::read_calib_json((dir / "calib.json").string());
-    auto cloud = mvp::io::read_lidar_bin((dir / out.calib.lidar.file).string(),
-                                         out.calib.lidar.num_fields, out.calib.lidar.num_points);
-    out.n = cloud.size();
-    out.fields = out.calib.lidar.num_fields;
-    out.xyzir = std::move(cloud.data);
-    return out;
-  }();
-  return f;
-}
+using ab_input::Frame;
+using ab_input::frame;
 
 template <class Model, class Convention>
 void project(benchmark::State& state) {

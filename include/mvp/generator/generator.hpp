@@ -27,6 +27,7 @@
 // bit for bit that of one thread. A warm workspace allocates nothing with threads either.
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <exception>
@@ -83,8 +84,9 @@ struct CameraScratch {
   std::vector<std::pair<int, int>> pixels;  // per projection: (floor(u), floor(v))
   std::vector<std::size_t> cell_start;      // projections bucketed by 32 px image cells
   std::vector<std::uint32_t> cell_items;
-  std::vector<std::size_t> cursor;  // counting-sort fill positions
-  std::vector<std::uint8_t> owned;  // exclusive frustums: projection taken
+  std::vector<std::size_t> cursor;         // counting-sort fill positions
+  std::vector<std::uint8_t> owned;         // exclusive frustums: projection taken
+  std::vector<std::uint64_t> member_bits;  // one bit per projection, all 0 between masks
   FrustumBuffers<Scalar> frustum;
   Index grid;
   std::vector<Vec2<Scalar>> samples;
@@ -341,7 +343,12 @@ class VirtualPointGenerator {
           static_cast<std::uint32_t>(j);
     }
     if constexpr (Frustum::exclusive) ws.owned.assign(n, 0);
+    ws.member_bits.assign((n + 63) / 64, 0);
 
+    // A mask's members come from several cells, each in ascending order; they are put in
+    // ascending order through a bitmap over the projections (each is in one cell, so it is met
+    // at most once per mask): set their bits, then scan the words between the smallest and the
+    // largest, clearing them. That replaced a std::sort per mask (docs/BENCHMARKS.md).
     r.frustum_offsets.resize(order.size() + 1);
     r.frustum_members.clear();
     for (std::size_t k = 0; k < order.size(); ++k) {
@@ -349,6 +356,7 @@ class VirtualPointGenerator {
       const InstanceMask& mask = detections[order[k]].mask;
       const PixelBox box = mask.box();
       if (box.empty()) continue;
+      std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
       for (int cy = box.y0 >> shift; cy <= (box.y1 - 1) >> shift; ++cy)
         for (int cx = box.x0 >> shift; cx <= (box.x1 - 1) >> shift; ++cx) {
           const auto cell = static_cast<std::size_t>(cy * cols + cx);
@@ -357,12 +365,18 @@ class VirtualPointGenerator {
             if constexpr (Frustum::exclusive)
               if (ws.owned[j]) continue;
             if (!mask.contains(ws.pixels[j].first, ws.pixels[j].second)) continue;
-            r.frustum_members.push_back(j);
+            ws.member_bits[j / 64] |= std::uint64_t{1} << (j % 64);
+            lo = std::min(lo, j);
+            hi = std::max(hi, j);
             if constexpr (Frustum::exclusive) ws.owned[j] = 1;
           }
         }
-      std::sort(r.frustum_members.begin() + static_cast<long>(r.frustum_offsets[k]),
-                r.frustum_members.end());
+      if (lo > hi) continue;
+      for (std::uint32_t w = lo / 64; w <= hi / 64; ++w) {
+        for (std::uint64_t bits = ws.member_bits[w]; bits != 0; bits &= bits - 1)
+          r.frustum_members.push_back(w * 64 + static_cast<std::uint32_t>(std::countr_zero(bits)));
+        ws.member_bits[w] = 0;
+      }
     }
     r.frustum_offsets[order.size()] = r.frustum_members.size();
   }
