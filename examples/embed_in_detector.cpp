@@ -1,8 +1,9 @@
 // embed_in_detector: mvp inside the preprocessing loop of an online lidar detector. Per sweep:
 //
 //   generate   the generator projects the sweep into the six cameras and makes the virtual
-//              points (mvp's fast path: Camera<Pinhole<float>>, the tool's default strategy
-//              Foreground<NearestDepth>, 50 uniform samples per mask); one workspace and one
+//              points (mvp's fast path: Camera<Pinhole<float>>, Foreground<NearestDepth>, the
+//              tool's default until `object` (ObjectNearest, about 1.5x its time) took over,
+//              50 uniform samples per mask); one workspace and one
 //              output, reused from sweep to sweep
 //   stack      real, painted and virtual points in the 16-field point layout of CenterPoint's
 //              MVP models (mvp::CenterPointLayout), real rows first
