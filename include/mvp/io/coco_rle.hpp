@@ -54,9 +54,9 @@ struct CocoRle {
 struct CocoRleScratch {
   std::vector<std::uint64_t> bits;  // encode: the box's bit matrix, column-major
   // decode:
-  std::vector<std::int32_t> open;  // per image row: its open run's start, or -1
-  bool open_dirty = false;         // a decode stopped by an exception left `open` unreset
-  std::vector<std::int32_t> prev, cur, toggled;     // sorted run boundaries of columns
+  std::vector<std::int32_t> open;       // per image row: its open run's start, or -1
+  bool open_dirty = false;              // a decode stopped by an exception left `open` unreset
+  std::vector<std::int32_t> prev, cur;  // sorted run boundaries of two columns
   std::vector<std::array<std::int32_t, 3>> closed;  // (row, x_begin, x_end), by closing column
   std::vector<std::uint32_t> row_start;             // counting sort of `closed` by row
   std::vector<std::array<std::int32_t, 2>> sorted;  // (x_begin, x_end), row-major
@@ -203,24 +203,18 @@ inline InstanceMask coco_rle_decode(const CocoRle& rle, std::string_view what,
   // (runs that touch inside a column are merged, so every boundary is a change). When column
   // x ends, the rows in the XOR of its boundaries and the previous column's changed: each
   // opens a row run at x (not open before) or closes its run at x (open before).
+  // The XOR's boundaries come out of the merge in increasing order, pairing up into the
+  // changed row ranges [first, second).
   auto end_column = [&](std::int32_t x) {
-    std::vector<std::int32_t>& t = scratch.toggled;
-    t.clear();
     const std::vector<std::int32_t>& p = scratch.prev;
     const std::vector<std::int32_t>& c = scratch.cur;
-    std::size_t i = 0, j = 0;
-    while (i < p.size() || j < c.size()) {
-      if (j == c.size() || (i < p.size() && p[i] < c[j])) {
-        t.push_back(p[i++]);
-      } else if (i == p.size() || c[j] < p[i]) {
-        t.push_back(c[j++]);
-      } else {
-        ++i;  // the same boundary in both columns: no change there
-        ++j;
+    std::int32_t changed_from = -1;  // the unpaired boundary, or -1
+    auto boundary = [&](std::int32_t b) {
+      if (changed_from < 0) {
+        changed_from = b;
+        return;
       }
-    }
-    for (std::size_t k = 0; k + 1 < t.size(); k += 2)
-      for (std::int32_t y = t[k]; y < t[k + 1]; ++y) {
+      for (std::int32_t y = changed_from; y < b; ++y) {
         std::int32_t& start = scratch.open[static_cast<std::size_t>(y)];
         if (start < 0) {
           start = x;
@@ -229,6 +223,19 @@ inline InstanceMask coco_rle_decode(const CocoRle& rle, std::string_view what,
           start = -1;
         }
       }
+      changed_from = -1;
+    };
+    std::size_t i = 0, j = 0;
+    while (i < p.size() || j < c.size()) {
+      if (j == c.size() || (i < p.size() && p[i] < c[j])) {
+        boundary(p[i++]);
+      } else if (i == p.size() || c[j] < p[i]) {
+        boundary(c[j++]);
+      } else {
+        ++i;  // the same boundary in both columns: no change there
+        ++j;
+      }
+    }
     std::swap(scratch.prev, scratch.cur);
     scratch.cur.clear();
   };
