@@ -1,10 +1,14 @@
 // The generator: edge cases, invariants, determinism, threads and the no-allocation guarantee.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <map>
 #include <new>
+#include <random>
 #include <thread>
 #include <vector>
 
@@ -375,4 +379,126 @@ TEST_CASE_TEMPLATE("parity mode makes tau points per mask with points; invariant
       cloud, std::span(&cam, 1), dets, out,
       {.nearest = true, .first_owner = true, .padded_count = 50});
   CHECK(out.detection_stats[2].empty_frustum);  // row 0 / column 0 are outside the reference image
+}
+
+// Frustums (32 px cells, candidates in cells that a mask box overlaps) and painting (slots,
+// bitmap scan) against a brute force: every projection of project_points tested against every
+// mask of its camera. Each detection has its own class, so under AllMasks and the max merge a
+// painted point's one-hot part is exactly the set of detections whose frustums hold it; under
+// FirstOwner it is the first such detection of each camera. Random blob masks with holes, some
+// at the image's edges, some overlapping, an empty one and one covering the whole image, on two
+// cameras (the second turned, so that a point can be in both).
+template <class Scalar, class Frustum>
+void check_frustums_and_painting(std::uint32_t seed, mvp::PaintMerge merge) {
+  CAPTURE(seed);
+  mvp::test::PlaneScene scene;
+  scene.planes.push_back({Eigen::Vector3d(0.1, -0.1, 1).normalized(), 9});
+  scene.scan(3, 2, seed);
+  auto cam0 = scene.camera<Scalar>();
+  mvp::test::PlaneScene turned = scene;
+  turned.cam_from_lidar = mvp::test::forward_cam_from_lidar({0.1, -0.2, 0.3}) *
+                          (Eigen::Matrix4d() << std::cos(0.3), -std::sin(0.3), 0, 0, std::sin(0.3),
+                           std::cos(0.3), 0, 0, 0, 0, 1, 0, 0, 0, 0, 1)
+                              .finished();
+  const std::vector<mvp::Camera<mvp::Pinhole<Scalar>>> cams = {cam0, turned.camera<Scalar>()};
+  const mvp::ImageSize size{scene.width, scene.height};
+
+  std::mt19937 rng(seed);
+  auto uni = [&](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
+  std::vector<mvp::Detection> dets;
+  const int num = 24;
+  for (int i = 0; i < num; ++i) {
+    std::vector<std::uint8_t> px(static_cast<std::size_t>(size.width * size.height), 0);
+    if (i == 5) std::fill(px.begin(), px.end(), 1);  // the whole image
+    if (i != 7) {                                    // 7: empty
+      for (int blob = 0; blob < uni(1, 3); ++blob) {
+        const int cx = uni(-40, size.width + 40), cy = uni(-40, size.height + 40);
+        const int rx = uni(3, 120), ry = uni(3, 90);
+        for (int y = std::max(0, cy - ry); y < std::min(size.height, cy + ry); ++y)
+          for (int x = std::max(0, cx - rx); x < std::min(size.width, cx + rx); ++x) {
+            const double a = double(x - cx) / rx, b = double(y - cy) / ry;
+            if (a * a + b * b < 1 && uni(0, 9) != 0)  // holes: one pixel in ten left out
+              px[static_cast<std::size_t>(y * size.width + x)] = 1;
+          }
+      }
+    }
+    dets.push_back(detection(i % 2, i, 0.05f + 0.9f * float(uni(0, 100)) / 100.f,
+                             mvp::InstanceMask::from_binary(px.data(), size, size.width)));
+  }
+
+  mvp::GeneratorConfig config;
+  config.num_classes = num;
+  config.paint_merge = merge;
+  const mvp::VirtualPointGenerator<mvp::Pinhole<Scalar>, mvp::UniformSampler, mvp::NearestDepth,
+                                   Frustum>
+      gen(mvp::UniformSampler(5), mvp::NearestDepth{}, config);
+  const auto view = mvp::PointCloudView::interleaved(scene.cloud.data(), scene.cloud.size() / 4, 4);
+  mvp::GeneratorWorkspace<Scalar> ws;
+  mvp::GeneratorOutput<Scalar> out;
+  gen.generate(view, cams, dets, ws, out);
+
+  // The brute force.
+  std::vector<mvp::ProjectionBuffer<Scalar>> bufs;
+  mvp::project_points(view, cams, bufs);
+  const std::size_t K1 = num + 1;
+  std::map<mvp::PointIndex, std::vector<float>> want;  // point -> feature
+  std::map<mvp::PointIndex, int> best;                 // highest-score merge: best detection
+  std::vector<std::size_t> frustum_points(dets.size(), 0);
+  for (std::size_t c = 0; c < cams.size(); ++c)
+    for (const auto& p : bufs[c].points()) {
+      const int x = static_cast<int>(std::floor(p.u)), y = static_cast<int>(std::floor(p.v));
+      for (std::size_t d = 0; d < dets.size(); ++d) {
+        if (static_cast<std::size_t>(dets[d].camera) != c || !dets[d].mask.contains(x, y)) continue;
+        frustum_points[d]++;
+        auto& f = want.try_emplace(p.index, K1, 0.f).first->second;
+        f[static_cast<std::size_t>(dets[d].class_id)] = 1.f;
+        f[K1 - 1] = std::max(f[K1 - 1], dets[d].score);
+        auto [it, fresh] = best.try_emplace(p.index, static_cast<int>(d));
+        const float s = dets[static_cast<std::size_t>(it->second)].score;
+        if (!fresh &&
+            (dets[d].score > s || (dets[d].score == s && static_cast<int>(d) < it->second)))
+          it->second = static_cast<int>(d);
+        if constexpr (Frustum::exclusive) break;  // the first mask of the camera takes it
+      }
+    }
+  for (std::size_t d = 0; d < dets.size(); ++d) {
+    CAPTURE(d);
+    CHECK(out.detection_stats[d].frustum_points == frustum_points[d]);
+  }
+  REQUIRE(out.painted_index.size() == want.size());
+  REQUIRE(out.painted_features.size() == want.size() * K1);
+  std::size_t k = 0;
+  for (const auto& [index, feature] : want) {
+    CAPTURE(index);
+    REQUIRE(out.painted_index[k] == index);
+    std::vector<float> expect = feature;
+    if (merge == mvp::PaintMerge::highest_score) {
+      const mvp::Detection& d = dets[static_cast<std::size_t>(best.at(index))];
+      expect.assign(K1, 0.f);
+      expect[static_cast<std::size_t>(d.class_id)] = 1.f;
+      expect[K1 - 1] = d.score;
+    }
+    const std::vector<float> got(
+        out.painted_features.begin() + static_cast<std::ptrdiff_t>(k * K1),
+        out.painted_features.begin() + static_cast<std::ptrdiff_t>((k + 1) * K1));
+    CHECK(got == expect);
+    ++k;
+  }
+  // The scenes exercise what they should: overlaps, and points in both cameras.
+  std::size_t multi = 0;
+  for (const auto& [index, feature] : want)
+    multi += std::count(feature.begin(), feature.end() - 1, 1.f) > 1;
+  CHECK(multi > 0);
+  CHECK(out.detection_stats[7].frustum_points == 0);
+  CHECK(out.detection_stats[5].frustum_points > 0);
+}
+
+TEST_CASE_TEMPLATE("frustums and painting equal a brute force over every projection and mask",
+                   Scalar, float, double) {
+  for (std::uint32_t seed : {11u, 12u, 13u}) {
+    check_frustums_and_painting<Scalar, mvp::AllMasks>(seed, mvp::PaintMerge::max);
+    check_frustums_and_painting<Scalar, mvp::AllMasks>(seed, mvp::PaintMerge::highest_score);
+    check_frustums_and_painting<Scalar, mvp::FirstOwner>(seed, mvp::PaintMerge::max);
+    check_frustums_and_painting<Scalar, mvp::FirstOwner>(seed, mvp::PaintMerge::highest_score);
+  }
 }

@@ -160,6 +160,36 @@ TEST_CASE("InstanceMask::from_binary matches the bitmap on random masks") {
   }
 }
 
+// pixel(k) guesses k's row as if all rows were equally wide, walks at most 4 rows from there
+// and then falls back to a binary search above or below the guess: masks whose row widths differ
+// wildly (a wide row over many 1-pixel rows, the reverse, empty rows in between, one column)
+// make every path run.
+TEST_CASE("InstanceMask::pixel finds every pixel in masks of very unequal rows") {
+  const mvp::ImageSize size{400, 300};
+  auto make = [&](auto&& inside) {
+    Bitmap b{size, std::vector<std::uint8_t>(static_cast<std::size_t>(size.width * size.height))};
+    for (int y = 0; y < size.height; ++y)
+      for (int x = 0; x < size.width; ++x)
+        b.bits[static_cast<std::size_t>(y * size.width + x)] = inside(x, y) ? 1 : 0;
+    return b;
+  };
+  const std::vector<Bitmap> cases = {
+      make([](int x, int y) { return y == 10 || (y > 10 && y < 250 && x == 7); }),  // wide on top
+      make(
+          [](int x, int y) { return y == 249 || (y > 10 && y < 250 && x == 7); }),  // at the bottom
+      make([](int x, int y) { return (y == 20 || y == 280) && x < 390; }),  // empty rows between
+      make([](int x, int y) { return x == 3 && y % 3 == 0; }),              // a dotted column
+      make([](int x, int y) { return y < 150 ? x < 2 : x < 300; }),         // narrow, then wide
+      make([](int x, int y) { return (x + y) % 97 < 90 - y / 4; }),         // shrinking rows
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    CAPTURE(i);
+    check_mask_matches(
+        mvp::InstanceMask::from_binary(cases[i].bits.data(), size, std::size_t(size.width)),
+        cases[i]);
+  }
+}
+
 TEST_CASE("InstanceMask::inset is the capped cross distance to the nearest non-mask pixel") {
   // Oracle, from the definition: the smallest d >= 1 with a pixel d steps away along the row or
   // the column that is inside the image and not in the mask, capped; 0 outside the mask.

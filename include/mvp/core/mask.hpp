@@ -90,9 +90,41 @@ class InstanceMask {
 
   // The k-th mask pixel in row-major order (k < num_pixels()), as (x, y).
   std::pair<int, int> pixel(std::size_t k) const {
-    // row_pixels_[r] = pixels in rows before r; find the last r with row_pixels_[r] <= k.
-    const auto it = std::upper_bound(row_pixels_.begin(), row_pixels_.end(), k);
-    const auto r = static_cast<std::size_t>(it - row_pixels_.begin()) - 1;
+    // row_pixels_[r] = pixels in rows before r; find the last r with row_pixels_[r] <= k. The
+    // search starts at the row where k would lie if all rows were equally wide and walks from
+    // there: masks are mostly blobs, whose rows change width slowly, so a few steps find it.
+    // After 4 steps without the row it falls back to a binary search over what is left, so a
+    // mask of very unequal rows costs one more binary search, never a walk over its height.
+    // (The binary search alone mispredicted about half of its ~log2(height) branches.)
+    const std::size_t n = num_pixels();
+    if (k >= n) detail::fail("InstanceMask::pixel: index ", k, " out of range ", n);
+    const std::size_t rows = row_pixels_.size() - 1;
+    std::size_t r = std::min(rows - 1, static_cast<std::size_t>(double(k) * row_scale_));
+    for (int step = 0;; ++step) {
+      if (row_pixels_[r] > k) {
+        if (step == 4) {
+          r = static_cast<std::size_t>(
+                  std::upper_bound(row_pixels_.begin(),
+                                   row_pixels_.begin() + static_cast<std::ptrdiff_t>(r), k) -
+                  row_pixels_.begin()) -
+              1;
+          break;
+        }
+        --r;
+      } else if (row_pixels_[r + 1] <= k) {
+        if (step == 4) {
+          r = static_cast<std::size_t>(
+                  std::upper_bound(row_pixels_.begin() + static_cast<std::ptrdiff_t>(r) + 1,
+                                   row_pixels_.end(), k) -
+                  row_pixels_.begin()) -
+              1;
+          break;
+        }
+        ++r;
+      } else {
+        break;
+      }
+    }
     std::size_t rest = k - row_pixels_[r];
     const int y = box_.y0 + static_cast<int>(r);
     for (const PixelRun& run : row_runs(y)) {
@@ -130,6 +162,7 @@ class InstanceMask {
   std::vector<PixelRun> runs_;
   std::vector<std::uint32_t> row_start_;  // box height + 1 offsets into runs_
   std::vector<std::size_t> row_pixels_;   // box height + 1 prefix pixel counts
+  double row_scale_ = 0;                  // box height / pixels: pixel()'s first guess
 };
 
 // Incremental construction, row by row in increasing y; runs of a row in increasing x, not
@@ -192,6 +225,7 @@ inline InstanceMask MaskBuilder::build() && {
     m.row_start_[r + 1] += m.row_start_[r];
     m.row_pixels_[r + 1] += m.row_pixels_[r];
   }
+  if (m.row_pixels_.back() > 0) m.row_scale_ = double(rows) / double(m.row_pixels_.back());
   return m;
 }
 

@@ -35,6 +35,7 @@
 #include <memory>
 #include <span>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "mvp/camera/camera.hpp"
@@ -81,12 +82,14 @@ namespace detail {
 // One camera's scratch for steps 2-4.
 template <class Scalar, class Index>
 struct CameraScratch {
-  std::vector<std::pair<int, int>> pixels;  // per projection: (floor(u), floor(v))
-  std::vector<std::size_t> cell_start;      // projections bucketed by 32 px image cells
-  std::vector<std::uint32_t> cell_items;
-  std::vector<std::size_t> cursor;         // counting-sort fill positions
-  std::vector<std::uint8_t> owned;         // exclusive frustums: projection taken
-  std::vector<std::uint64_t> member_bits;  // one bit per projection, all 0 between masks
+  std::vector<std::uint8_t> covered;        // per 32 px image cell: some mask box overlaps it
+  std::vector<std::uint32_t> candidates;    // projections in covered cells, ascending
+  std::vector<std::pair<int, int>> pixels;  // per candidate: (floor(u), floor(v))
+  std::vector<std::uint32_t> cell_start;    // candidates bucketed by cell
+  std::vector<std::uint32_t> cell_items;    // candidate slots
+  std::vector<std::uint32_t> cursor;        // counting-sort counts, then fill positions
+  std::vector<std::uint8_t> owned;          // exclusive frustums: candidate taken
+  std::vector<std::uint64_t> member_bits;   // one bit per candidate, all 0 between masks
   FrustumBuffers<Scalar> frustum;
   Index grid;
   std::vector<Vec2<Scalar>> samples;
@@ -116,9 +119,10 @@ struct GeneratorBuffers {
   std::unique_ptr<HelperThreads> pool;                // with threads > 1: threads - 1 helpers
   std::vector<std::size_t> part_non_finite;           // per part of a threaded sweep
   std::vector<std::int32_t> paint_slot;               // per input point: painted slot or -1
-  std::vector<float> paint_features;                  // per slot, K + 1 values (max merge)
-  std::vector<std::int32_t> paint_best;  // per slot, best detection (highest-score merge)
-  std::vector<PointIndex> paint_points;  // per slot, the input point
+  std::vector<std::uint64_t> paint_bits;  // per input point, one bit: painted (0 between sweeps)
+  std::vector<float> paint_features;      // per slot, K + 1 values (max merge)
+  std::vector<std::int32_t> paint_best;   // per slot, best detection (highest-score merge)
+  std::vector<PointIndex> paint_points;   // per slot, the input point
 };
 
 // Adds the totals that steps 2-4 count per detection.
@@ -293,6 +297,8 @@ class VirtualPointGenerator {
 
     // 3. Painting, serial: the slot array is shared by all cameras.
     if (ws.paint_slot.size() < cloud.size()) ws.paint_slot.resize(cloud.size(), -1);
+    if (ws.paint_bits.size() < (cloud.size() + 63) / 64)
+      ws.paint_bits.resize((cloud.size() + 63) / 64);
     ws.paint_features.clear();
     ws.paint_best.clear();
     ws.paint_points.clear();
@@ -313,11 +319,13 @@ class VirtualPointGenerator {
   using Buffers = detail::GeneratorBuffers<Scalar, Index>;
 
   // Frustum memberships of one camera: CSR over the camera's local detections (list order),
-  // projection indices ascending (= ascending point index) inside each. The projections are
-  // bucketed into 32 x 32 pixel cells first (counting sort), so that each mask visits only the
-  // projections of the cells its bounding box overlaps instead of every projection testing
-  // every mask. Under an exclusive policy (FirstOwner) masks are visited in list order and a
-  // projection joins the first mask that contains it.
+  // projection indices ascending (= ascending point index) inside each. The image is cut into
+  // 32 x 32 pixel cells and the cells that some mask's bounding box overlaps are marked; one
+  // pass over the projections keeps those in marked cells (the candidates: on the nuScenes
+  // frame about a tenth of them), which are then bucketed by cell (counting sort), so that each
+  // mask visits only the candidates of the cells its box overlaps instead of every projection
+  // testing every mask. Under an exclusive policy (FirstOwner) masks are visited in list order
+  // and a projection joins the first mask that contains it.
   static void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
                              std::span<const Detection> detections,
                              std::span<const std::uint32_t> order,
@@ -327,28 +335,52 @@ class VirtualPointGenerator {
     const int cols = (size.width + (1 << shift) - 1) >> shift;
     const int rows = (size.height + (1 << shift) - 1) >> shift;
     const std::size_t n = proj.size();
-    ws.cell_start.assign(static_cast<std::size_t>(cols) * static_cast<std::size_t>(rows) + 1, 0);
+    const std::size_t cells = static_cast<std::size_t>(cols) * static_cast<std::size_t>(rows);
+    auto for_each_cell = [&](const PixelBox& box, auto&& f) {
+      for (int cy = box.y0 >> shift; cy <= (box.y1 - 1) >> shift; ++cy)
+        for (int cx = box.x0 >> shift; cx <= (box.x1 - 1) >> shift; ++cx)
+          f(static_cast<std::size_t>(cy * cols + cx));
+    };
+    auto cell_of = [&](std::pair<int, int> px) {
+      return static_cast<std::size_t>((px.second >> shift) * cols + (px.first >> shift));
+    };
+    ws.covered.assign(cells, 0);
+    for (const std::uint32_t det : order) {
+      const PixelBox box = detections[det].mask.box();
+      if (!box.empty()) for_each_cell(box, [&](std::size_t cell) { ws.covered[cell] = 1; });
+    }
+    // Candidates in ascending projection index (a branch-free append: every projection is
+    // written, the count advances over the kept ones), with their pixels.
+    ws.candidates.resize(n);
     ws.pixels.resize(n);
+    std::size_t m = 0;
     for (std::size_t j = 0; j < n; ++j) {
-      const int x = pixel_of_in_image(proj[j].u), y = pixel_of_in_image(proj[j].v);
-      ws.pixels[j] = {x, y};
-      ws.cell_start[static_cast<std::size_t>((y >> shift) * cols + (x >> shift)) + 1]++;
+      const std::pair<int, int> px{pixel_of_in_image(proj[j].u), pixel_of_in_image(proj[j].v)};
+      ws.candidates[m] = static_cast<std::uint32_t>(j);
+      ws.pixels[m] = px;
+      m += ws.covered[cell_of(px)];
     }
-    for (std::size_t c = 1; c < ws.cell_start.size(); ++c) ws.cell_start[c] += ws.cell_start[c - 1];
-    ws.cursor.assign(ws.cell_start.begin(), ws.cell_start.end() - 1);
-    ws.cell_items.resize(n);
-    for (std::size_t j = 0; j < n; ++j) {
-      const auto [x, y] = ws.pixels[j];
-      ws.cell_items[ws.cursor[static_cast<std::size_t>((y >> shift) * cols + (x >> shift))]++] =
-          static_cast<std::uint32_t>(j);
+    // Candidate slots bucketed by cell; counts are 32-bit, as n < 2^32 (PointIndex).
+    ws.cursor.assign(cells, 0);
+    for (std::size_t i = 0; i < m; ++i) ws.cursor[cell_of(ws.pixels[i])]++;
+    ws.cell_start.resize(cells + 1);
+    std::uint32_t at = 0;
+    for (std::size_t c = 0; c < cells; ++c) {
+      ws.cell_start[c] = at;
+      at += std::exchange(ws.cursor[c], at);
     }
-    if constexpr (Frustum::exclusive) ws.owned.assign(n, 0);
-    ws.member_bits.assign((n + 63) / 64, 0);
+    ws.cell_start[cells] = at;
+    ws.cell_items.resize(m);
+    for (std::size_t i = 0; i < m; ++i)
+      ws.cell_items[ws.cursor[cell_of(ws.pixels[i])]++] = static_cast<std::uint32_t>(i);
+    if constexpr (Frustum::exclusive) ws.owned.assign(m, 0);
+    ws.member_bits.assign((m + 63) / 64, 0);
 
-    // A mask's members come from several cells, each in ascending order; they are put in
-    // ascending order through a bitmap over the projections (each is in one cell, so it is met
-    // at most once per mask): set their bits, then scan the words between the smallest and the
-    // largest, clearing them. That replaced a std::sort per mask (docs/BENCHMARKS.md).
+    // A mask's members come from several cells; they are put in ascending order through a
+    // bitmap over the candidate slots (ascending with the projection index; each slot is in
+    // one cell, so it is met at most once per mask): set their bits, then scan the words
+    // between the smallest and the largest, clearing them. That replaced a std::sort per mask
+    // (docs/BENCHMARKS.md).
     r.frustum_offsets.resize(order.size() + 1);
     r.frustum_members.clear();
     for (std::size_t k = 0; k < order.size(); ++k) {
@@ -357,24 +389,23 @@ class VirtualPointGenerator {
       const PixelBox box = mask.box();
       if (box.empty()) continue;
       std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
-      for (int cy = box.y0 >> shift; cy <= (box.y1 - 1) >> shift; ++cy)
-        for (int cx = box.x0 >> shift; cx <= (box.x1 - 1) >> shift; ++cx) {
-          const auto cell = static_cast<std::size_t>(cy * cols + cx);
-          for (std::size_t i = ws.cell_start[cell]; i < ws.cell_start[cell + 1]; ++i) {
-            const std::uint32_t j = ws.cell_items[i];
-            if constexpr (Frustum::exclusive)
-              if (ws.owned[j]) continue;
-            if (!mask.contains(ws.pixels[j].first, ws.pixels[j].second)) continue;
-            ws.member_bits[j / 64] |= std::uint64_t{1} << (j % 64);
-            lo = std::min(lo, j);
-            hi = std::max(hi, j);
-            if constexpr (Frustum::exclusive) ws.owned[j] = 1;
-          }
+      for_each_cell(box, [&](std::size_t cell) {
+        for (std::uint32_t i = ws.cell_start[cell]; i < ws.cell_start[cell + 1]; ++i) {
+          const std::uint32_t slot = ws.cell_items[i];
+          if constexpr (Frustum::exclusive)
+            if (ws.owned[slot]) continue;
+          if (!mask.contains(ws.pixels[slot].first, ws.pixels[slot].second)) continue;
+          ws.member_bits[slot / 64] |= std::uint64_t{1} << (slot % 64);
+          lo = std::min(lo, slot);
+          hi = std::max(hi, slot);
+          if constexpr (Frustum::exclusive) ws.owned[slot] = 1;
         }
+      });
       if (lo > hi) continue;
       for (std::uint32_t w = lo / 64; w <= hi / 64; ++w) {
         for (std::uint64_t bits = ws.member_bits[w]; bits != 0; bits &= bits - 1)
-          r.frustum_members.push_back(w * 64 + static_cast<std::uint32_t>(std::countr_zero(bits)));
+          r.frustum_members.push_back(
+              ws.candidates[w * 64 + static_cast<std::uint32_t>(std::countr_zero(bits))]);
         ws.member_bits[w] = 0;
       }
     }
@@ -407,10 +438,20 @@ class VirtualPointGenerator {
         const PointIndex p = proj[r.frustum_members[m]].index;
         std::int32_t& slot = ws.paint_slot[static_cast<std::size_t>(p)];
         if (slot < 0) {
+          ws.paint_bits[static_cast<std::size_t>(p) / 64] |= std::uint64_t{1}
+                                                             << (static_cast<std::size_t>(p) % 64);
           slot = static_cast<std::int32_t>(ws.paint_points.size());
           ws.paint_points.push_back(p);
           ws.paint_best.push_back(static_cast<std::int32_t>(det));
           ws.paint_features.resize(ws.paint_features.size() + K1, 0.f);
+          if (config_.paint_merge == PaintMerge::max) {
+            // The merge below with the zeros just written, without reading them back: a load
+            // right after the fill's wide stores waited for them (most of painting's time).
+            float* f = ws.paint_features.data() + static_cast<std::size_t>(slot) * K1;
+            f[d.class_id] = 1.f;
+            f[K1 - 1] = std::max(0.f, d.score);
+          }
+          continue;
         } else if (config_.paint_merge == PaintMerge::highest_score) {
           std::int32_t& best = ws.paint_best[static_cast<std::size_t>(slot)];
           const float s = detections[static_cast<std::size_t>(best)].score;
@@ -428,29 +469,30 @@ class VirtualPointGenerator {
 
   void finish_painting(std::size_t n, std::span<const Detection> detections, Buffers& ws,
                        GeneratorOutput<Scalar>& out, std::size_t K1) const {
-    // Scanning the slot array yields ascending indices without a sort; it is reset on the way.
-    // The outputs are sized once and written in place (no per-point push_back or insert).
+    // Scanning the bitmap of painted points yields ascending indices without a sort (and reads
+    // 1 bit per input point instead of the 4 bytes of its slot); bitmap and slots are reset on
+    // the way. The outputs are sized once and written in place (no per-point push_back).
     const std::size_t m = ws.paint_points.size();
     out.painted_index.resize(m);
     out.painted_features.resize(m * K1, 0.f);
     std::size_t k = 0;
-    for (std::size_t i = 0; i < n && k < m; ++i) {
-      const std::int32_t slot = ws.paint_slot[i];
-      if (slot < 0) continue;
-      ws.paint_slot[i] = -1;
-      out.painted_index[k] = static_cast<PointIndex>(i);
-      float* dst = out.painted_features.data() + k * K1;
-      if (config_.paint_merge == PaintMerge::max) {
-        const float* f = ws.paint_features.data() + static_cast<std::size_t>(slot) * K1;
-        std::copy(f, f + K1, dst);
-      } else {
-        const Detection& d =
-            detections[static_cast<std::size_t>(ws.paint_best[static_cast<std::size_t>(slot)])];
-        dst[static_cast<std::size_t>(d.class_id)] = 1.f;
-        dst[K1 - 1] = d.score;
+    for (std::size_t w = 0; w < (n + 63) / 64 && k < m; ++w)
+      for (std::uint64_t bits = std::exchange(ws.paint_bits[w], 0); bits != 0; bits &= bits - 1) {
+        const std::size_t i = w * 64 + static_cast<std::size_t>(std::countr_zero(bits));
+        const std::int32_t slot = std::exchange(ws.paint_slot[i], -1);
+        out.painted_index[k] = static_cast<PointIndex>(i);
+        float* dst = out.painted_features.data() + k * K1;
+        if (config_.paint_merge == PaintMerge::max) {
+          const float* f = ws.paint_features.data() + static_cast<std::size_t>(slot) * K1;
+          std::copy(f, f + K1, dst);
+        } else {
+          const Detection& d =
+              detections[static_cast<std::size_t>(ws.paint_best[static_cast<std::size_t>(slot)])];
+          dst[static_cast<std::size_t>(d.class_id)] = 1.f;
+          dst[K1 - 1] = d.score;
+        }
+        ++k;
       }
-      ++k;
-    }
     out.totals.painted_points = out.painted_index.size();
   }
 
