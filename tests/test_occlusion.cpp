@@ -56,6 +56,10 @@ TEST_CASE_TEMPLATE("CameraDepthBuffer::hidden follows its definition", S, float,
     for (int i = 0; i < n; ++i)
       pts.push_back(
           {i, uniform(0, size.width - 1e-3), uniform(0, size.height - 1e-3), uniform(1, 40)});
+    // build() takes any projections: a few left of or above the image (negative cells, where
+    // truncation is not floor) must not count.
+    for (int i = 0; i < 6; ++i)
+      pts.push_back({n + i, uniform(-9, 0) - S(0.001), uniform(-3, size.height), uniform(0.5, 2)});
     const int x0 = int(rng.uniform_below(300)), y0 = int(rng.uniform_below(180));
     const mvp::PixelBox region{x0, y0, x0 + 1 + int(rng.uniform_below(120)),
                                y0 + 1 + int(rng.uniform_below(80))};

@@ -9,6 +9,16 @@
 #define MVP_ALWAYS_INLINE
 #endif
 
+// MVP_STAGE: marks a stage of the generator (frustums, occlusion z-buffer, painting, the
+// per-mask loop). Empty, so that GCC inlines them as it likes; with MVP_PROFILE_STAGES defined
+// they are kept out of line, so that a profiler's report gives each stage its own line
+// (docs/BENCHMARKS.md, "Where the time goes").
+#if defined(__GNUC__) && defined(MVP_PROFILE_STAGES)
+#define MVP_STAGE __attribute__((noinline))
+#else
+#define MVP_STAGE
+#endif
+
 // MVP_CLONES: the function is compiled twice, for AVX2 and for the build's own target, and the
 // dynamic loader picks one per process from the CPU (GCC's target_clones, a glibc ifunc). On
 // the voxel pooling loops (common.hpp, averaging.hpp) the AVX2 copies were 1.5 to 8 % faster

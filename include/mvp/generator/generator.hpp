@@ -44,6 +44,7 @@
 #include "mvp/camera/projection.hpp"
 #include "mvp/completion/completion.hpp"
 #include "mvp/completion/occlusion.hpp"
+#include "mvp/core/compiler.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/helper_threads.hpp"
@@ -326,11 +327,11 @@ class VirtualPointGenerator {
   // mask visits only the candidates of the cells its box overlaps instead of every projection
   // testing every mask. Under an exclusive policy (FirstOwner) masks are visited in list order
   // and a projection joins the first mask that contains it.
-  static void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
-                             std::span<const Detection> detections,
-                             std::span<const std::uint32_t> order,
-                             detail::CameraScratch<Scalar, Index>& ws,
-                             detail::CameraResult<Scalar>& r) {
+  MVP_STAGE static void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
+                                       std::span<const Detection> detections,
+                                       std::span<const std::uint32_t> order,
+                                       detail::CameraScratch<Scalar, Index>& ws,
+                                       detail::CameraResult<Scalar>& r) {
     constexpr int shift = 5;  // 32-pixel cells
     const int cols = (size.width + (1 << shift) - 1) >> shift;
     const int rows = (size.height + (1 << shift) - 1) >> shift;
@@ -413,7 +414,7 @@ class VirtualPointGenerator {
   }
 
   // The occlusion step's z-buffer of one camera, over the region of its masks.
-  void build_depth_buffer(
+  MVP_STAGE void build_depth_buffer(
       const ProjectionBuffer<Scalar>& proj, ImageSize size, std::span<const Detection> detections,
       std::span<const std::uint32_t> order,
       detail::CameraScratch<Scalar, Index>& ws) const requires UsesOcclusion<Completion> {
@@ -428,9 +429,9 @@ class VirtualPointGenerator {
     ws.depth_buffer.build(proj.points(), size, region, completion_.occlusion);
   }
 
-  void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
-             std::span<const std::uint32_t> order, const detail::CameraResult<Scalar>& r,
-             Buffers& ws, std::size_t K1) const {
+  MVP_STAGE void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
+                       std::span<const std::uint32_t> order, const detail::CameraResult<Scalar>& r,
+                       Buffers& ws, std::size_t K1) const {
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::uint32_t det = order[k];
       const Detection& d = detections[det];
@@ -467,8 +468,8 @@ class VirtualPointGenerator {
     }
   }
 
-  void finish_painting(std::size_t n, std::span<const Detection> detections, Buffers& ws,
-                       GeneratorOutput<Scalar>& out, std::size_t K1) const {
+  MVP_STAGE void finish_painting(std::size_t n, std::span<const Detection> detections, Buffers& ws,
+                                 GeneratorOutput<Scalar>& out, std::size_t K1) const {
     // Scanning the bitmap of painted points yields ascending indices without a sort (and reads
     // 1 bit per input point instead of the 4 bytes of its slot); bitmap and slots are reset on
     // the way. The outputs are sized once and written in place (no per-point push_back).
@@ -496,12 +497,14 @@ class VirtualPointGenerator {
     out.totals.painted_points = out.painted_index.size();
   }
 
-  void generate_camera(std::size_t c, const CameraType& camera,
-                       const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
-                       std::span<const std::uint32_t> order, Scalar centre, std::uint64_t sweep,
-                       detail::CameraScratch<Scalar, Index>& ws, detail::CameraResult<Scalar>& r,
-                       std::vector<VirtualPoint<Scalar>>& points,
-                       std::span<DetectionStats> stats) const {
+  MVP_STAGE void generate_camera(std::size_t c, const CameraType& camera,
+                                 const ProjectionBuffer<Scalar>& proj,
+                                 std::span<const Detection> detections,
+                                 std::span<const std::uint32_t> order, Scalar centre,
+                                 std::uint64_t sweep, detail::CameraScratch<Scalar, Index>& ws,
+                                 detail::CameraResult<Scalar>& r,
+                                 std::vector<VirtualPoint<Scalar>>& points,
+                                 std::span<DetectionStats> stats) const {
     const Rigid3<Scalar> lidar_from_cam = camera.cam_from_lidar.inverse();
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::uint32_t det = order[k];
