@@ -59,10 +59,18 @@ inline bool in_image(Scalar u, Scalar v, ImageSize size) {
   in_image_into<C>(u, v, size, in);
   return in;
 }
+// floor(t) converted to Int. Truncation is floor for t >= 0, and the baseline x86-64 build has
+// no rounding instruction (SSE4.1): std::floor is a libm call there, which cost the occlusion
+// step's z-buffer 13 % of a sweep (docs/BENCHMARKS.md). Negative t still goes through floor.
+template <class Int, class Scalar>
+inline Int floor_to(Scalar t) {
+  return t >= 0 ? static_cast<Int>(t) : static_cast<Int>(std::floor(t));
+}
+
 // The integer pixel of an in-image coordinate: (floor(u), floor(v)).
 template <class Scalar>
 inline int pixel_of(Scalar u) {
-  return static_cast<int>(std::floor(u));
+  return floor_to<int>(u);
 }
 
 // pixel_of for a coordinate known to be in the image (u >= 0 under both conventions), where

@@ -114,12 +114,8 @@ class CameraDepthBuffer {
   }
 
  private:
-  // floor(t) as a long. Truncation is floor for t >= 0, which every in-image coordinate is: the
-  // baseline x86-64 build has no rounding instruction and calls libm's floor, twice per
-  // projection in build() (measured: the occlusion step's largest cost after the cells' fill).
-  static long floor_to_long(double t) {
-    return t >= 0 ? static_cast<long>(t) : static_cast<long>(std::floor(t));
-  }
+  // floor(t) as a long, without libm's floor for t >= 0 (pixel_convention.hpp).
+  static long floor_to_long(double t) { return floor_to<long>(t); }
   static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
   OcclusionTest test_;
   double inv_cell_ = 1;
