@@ -78,7 +78,7 @@ class CameraDepthBuffer {
              const OcclusionTest& test) {
     test_ = test;
     inv_cell_ = 1 / test.cell_px;
-    const auto cell_of = [&](double px) { return floor_to_long(px * inv_cell_); };
+    const auto cell_of = [&](double px) { return floor_to<long>(px * inv_cell_); };
     const PixelBox clip{0, 0, size.width, size.height};
     // The cells a query anywhere in the region can reach, clipped to the image.
     x0_ = cell_of(std::max<double>(clip.x0, region.x0 - test.side_px));
@@ -100,7 +100,7 @@ class CameraDepthBuffer {
   // the window (OcclusionTest). Outside the built region only the cells inside count.
   bool hidden(Scalar u, Scalar v, Scalar z) const {
     const auto limit = Scalar(double(z) - test_.margin_m - test_.margin_rel * double(z));
-    const auto cell_of = [&](double px) { return floor_to_long(px * inv_cell_); };
+    const auto cell_of = [&](double px) { return floor_to<long>(px * inv_cell_); };
     const long cx0 = std::max(0L, cell_of(double(u) - test_.side_px) - x0_);
     const long cx1 = std::min(cols_ - 1, cell_of(double(u) + test_.side_px) - x0_);
     const long cy0 = std::max(0L, cell_of(double(v) - test_.above_px) - y0_);
@@ -114,8 +114,6 @@ class CameraDepthBuffer {
   }
 
  private:
-  // floor(t) as a long, without libm's floor for t >= 0 (pixel_convention.hpp).
-  static long floor_to_long(double t) { return floor_to<long>(t); }
   static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
   OcclusionTest test_;
   double inv_cell_ = 1;

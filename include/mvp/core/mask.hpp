@@ -93,37 +93,21 @@ class InstanceMask {
     // row_pixels_[r] = pixels in rows before r; find the last r with row_pixels_[r] <= k. The
     // search starts at the row where k would lie if all rows were equally wide and walks from
     // there: masks are mostly blobs, whose rows change width slowly, so a few steps find it.
-    // After 4 steps without the row it falls back to a binary search over what is left, so a
+    // After 4 steps without the row it falls back to a binary search over the side left, so a
     // mask of very unequal rows costs one more binary search, never a walk over its height.
-    // (The binary search alone mispredicted about half of its ~log2(height) branches.)
+    // (Inside a sweep the row sums are cold: the binary search alone touched ~log2(height)
+    // cache lines per sample, the walk one or two; docs/BENCHMARKS.md.)
     const std::size_t n = num_pixels();
     if (k >= n) detail::fail("InstanceMask::pixel: index ", k, " out of range ", n);
     const std::size_t rows = row_pixels_.size() - 1;
     std::size_t r = std::min(rows - 1, static_cast<std::size_t>(double(k) * row_scale_));
-    for (int step = 0;; ++step) {
-      if (row_pixels_[r] > k) {
-        if (step == 4) {
-          r = static_cast<std::size_t>(
-                  std::upper_bound(row_pixels_.begin(),
-                                   row_pixels_.begin() + static_cast<std::ptrdiff_t>(r), k) -
-                  row_pixels_.begin()) -
-              1;
-          break;
-        }
-        --r;
-      } else if (row_pixels_[r + 1] <= k) {
-        if (step == 4) {
-          r = static_cast<std::size_t>(
-                  std::upper_bound(row_pixels_.begin() + static_cast<std::ptrdiff_t>(r) + 1,
-                                   row_pixels_.end(), k) -
-                  row_pixels_.begin()) -
-              1;
-          break;
-        }
-        ++r;
-      } else {
-        break;
-      }
+    auto found = [&] { return row_pixels_[r] <= k && k < row_pixels_[r + 1]; };
+    for (int step = 0; step < 4 && !found(); ++step) r = row_pixels_[r] > k ? r - 1 : r + 1;
+    if (!found()) {
+      const auto begin = row_pixels_.begin(), at = begin + static_cast<std::ptrdiff_t>(r);
+      const auto it = row_pixels_[r] > k ? std::upper_bound(begin, at, k)
+                                         : std::upper_bound(at + 1, row_pixels_.end(), k);
+      r = static_cast<std::size_t>(it - begin) - 1;
     }
     std::size_t rest = k - row_pixels_[r];
     const int y = box_.y0 + static_cast<int>(r);
