@@ -175,6 +175,26 @@ inline bool all_finite(float x, float y, float z) {
   return (x * 0.f + y * 0.f + z * 0.f) == 0.f;
 }
 
+// Reads m points (point stride ps, field stride fs, in floats) into block's x, y, z lanes, a
+// non-finite point as NaN in all three; returns how many were non-finite. Out of line with
+// clones: the AVX2 copy of this loop made the whole projection 1.07x faster (docs/
+// BENCHMARKS.md); strides fixed at compile time (5, nuScenes) made it 1.12x slower, and plain
+// copies followed by a finiteness test per 8 lanes 1.05x slower.
+MVP_CLONES inline std::size_t gather_stretch(const float* p, std::size_t m, std::size_t ps,
+                                             std::size_t fs, PointBlock& block) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::size_t non_finite = 0;
+  for (std::size_t k = 0; k < m; ++k) {
+    const float x = p[k * ps], y = p[k * ps + fs], z = p[k * ps + 2 * fs];
+    const bool finite = all_finite(x, y, z);
+    non_finite += !finite;
+    block.x[k] = finite ? x : nan;
+    block.y[k] = finite ? y : nan;
+    block.z[k] = finite ? z : nan;
+  }
+  return non_finite;
+}
+
 // Row i of pose * (x, y, z) on 8 lanes: Rigid3::apply_row's expression, Eigen's unrolled dot
 // r0 x + (r1 y + r2 z), then + t, so that each lane has the bits of the scalar path.
 template <class Scalar, class V = typename Lanes<Scalar>::Vector>
@@ -182,6 +202,46 @@ MVP_ALWAYS_INLINE inline void apply_row_lanes(const Rigid3<Scalar>& pose, int i,
                                               const V& y, const V& z, V& out) {
   const auto& r = pose.rotation();
   out = r(i, 0) * x + (r(i, 1) * y + r(i, 2) * z) + pose.translation()(i);
+}
+
+// Appends lanes [index + l, u[l], v[l], depth[l]] to dst[count...], in lane order, advancing
+// count over the lanes set in keep. Every lane is written (the buffer has room for whole
+// blocks); a lane not kept is overwritten by the next. Bit-identical to the per-lane loop.
+template <class Scalar, class V = typename Lanes<Scalar>::Vector, class Mask>
+MVP_ALWAYS_INLINE inline void append_lanes(ProjectedPoint<Scalar>* dst, std::size_t& count,
+                                           PointIndex index, const V& u, const V& v, const V& depth,
+                                           const Mask& keep) {
+  constexpr int lanes = Lanes<Scalar>::count;
+  if constexpr (std::is_same_v<Scalar, float> && sizeof(ProjectedPoint<float>) == 16 &&
+                lanes == 8) {
+    // A record is 4 floats (the index's bits, u, v, depth): two 4 x 4 transposes, one per
+    // 128-bit half, give records l and l + 4 in the halves of r[l], written as 16-byte stores.
+    // GCC's code for the loop below takes about 5 instructions per lane to pick the elements
+    // out; this takes 2, and made the projection of the nuScenes sweep 1.08x faster.
+    using I = decltype(keep + keep);
+    const I iota = {0, 1, 2, 3, 4, 5, 6, 7};
+    V idx;
+    const I indices = iota + index;
+    std::memcpy(&idx, &indices, sizeof idx);
+    const V t0 = __builtin_shufflevector(idx, u, 0, 8, 1, 9, 4, 12, 5, 13);
+    const V t1 = __builtin_shufflevector(idx, u, 2, 10, 3, 11, 6, 14, 7, 15);
+    const V t2 = __builtin_shufflevector(v, depth, 0, 8, 1, 9, 4, 12, 5, 13);
+    const V t3 = __builtin_shufflevector(v, depth, 2, 10, 3, 11, 6, 14, 7, 15);
+    const V r[4] = {__builtin_shufflevector(t0, t2, 0, 1, 8, 9, 4, 5, 12, 13),
+                    __builtin_shufflevector(t0, t2, 2, 3, 10, 11, 6, 7, 14, 15),
+                    __builtin_shufflevector(t1, t3, 0, 1, 8, 9, 4, 5, 12, 13),
+                    __builtin_shufflevector(t1, t3, 2, 3, 10, 11, 6, 7, 14, 15)};
+    for (int half = 0; half < 2; ++half)
+      for (int l = 0; l < 4; ++l) {
+        std::memcpy(dst + count, reinterpret_cast<const float*>(&r[l]) + 4 * half, 16);
+        count += static_cast<std::size_t>(keep[4 * half + l] & 1);
+      }
+  } else {
+    for (int l = 0; l < lanes; ++l) {
+      dst[count] = ProjectedPoint<Scalar>{index + l, u[l], v[l], depth[l]};
+      count += static_cast<std::size_t>(keep[l] & 1);
+    }
+  }
 }
 
 // The projections of one PointBlock into one camera, appended to buf (in lane order, so in
@@ -223,10 +283,7 @@ MVP_CLONES void project_block(const PointBlock& block, const M& model,
       const typename L::Mask keep = valid & in;
       // Most blocks in front of a camera are still outside its image: no append at all.
       if (!L::any(keep)) continue;
-      for (int l = 0; l < lanes; ++l) {
-        dst[count] = ProjectedPoint<Scalar>{index + l, u[l], v[l], depth[l]};
-        count += static_cast<std::size_t>(keep[l] & 1);
-      }
+      append_lanes(dst, count, index, u, v, depth, keep);
     } else {
       for (int l = 0; l < lanes; ++l) {
         if (!(depth[l] > 0)) continue;
@@ -285,15 +342,7 @@ std::size_t project_points(const PointCloudView& cloud, std::span<const Camera<M
   std::size_t non_finite = 0;
   for (std::size_t first = 0; first < n; first += detail::PointBlock::capacity) {
     const std::size_t m = std::min(detail::PointBlock::capacity, n - first);
-    for (std::size_t k = 0; k < m; ++k) {
-      const float* p = base + (first + k) * ps;
-      const float x = p[0], y = p[fs], z = p[2 * fs];
-      const bool finite = detail::all_finite(x, y, z);
-      non_finite += !finite;
-      block.x[k] = finite ? x : nan;
-      block.y[k] = finite ? y : nan;
-      block.z[k] = finite ? z : nan;
-    }
+    non_finite += detail::gather_stretch(base + first * ps, m, ps, fs, block);
     block.first = first;
     constexpr std::size_t lanes = Lanes<typename M::Scalar>::count;
     block.lanes = (m + lanes - 1) / lanes * lanes;
