@@ -46,12 +46,16 @@ static_assert(PixelConvention<ReferencePixels>);
 
 // In-image test of a continuous coordinate under convention C (false for NaN), into `in`. T is a
 // Scalar (`in` a bool) or a vector of lanes (core/lanes.hpp; `in` a lane mask).
+// width and height are the image's, as Scalar (a loop converts them once).
+template <PixelConvention C, class T, class Scalar = lane_scalar_t<T>>
+inline void in_image_into(const T& u, const T& v, Scalar width, Scalar height, lane_bool_t<T>& in) {
+  // Bitwise & keeps the test branch-free inside the projection loop.
+  in = (u >= Scalar(C::first)) & (u < width) & (v >= Scalar(C::first)) & (v < height);
+}
 template <PixelConvention C, class T>
 inline void in_image_into(const T& u, const T& v, ImageSize size, lane_bool_t<T>& in) {
   using Scalar = lane_scalar_t<T>;
-  // Bitwise & keeps the test branch-free inside the projection loop.
-  in = (u >= Scalar(C::first)) & (u < Scalar(size.width)) & (v >= Scalar(C::first)) &
-       (v < Scalar(size.height));
+  in_image_into<C>(u, v, Scalar(size.width), Scalar(size.height), in);
 }
 template <PixelConvention C, class Scalar>
 inline bool in_image(Scalar u, Scalar v, ImageSize size) {

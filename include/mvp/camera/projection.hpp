@@ -30,6 +30,10 @@
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/core/types.hpp"
 
+#if defined(MVP_AVX2_KERNELS) || defined(__AVX2__)
+#include <immintrin.h>  // the AVX2 copy of project_block (projection_block.hpp)
+#endif
+
 namespace mvp {
 
 // One in-image projection: the input point's index, its continuous pixel coordinate and its
@@ -244,75 +248,60 @@ MVP_ALWAYS_INLINE inline void append_lanes(ProjectedPoint<Scalar>* dst, std::siz
   }
 }
 
-// The projections of one PointBlock into one camera, appended to buf (in lane order, so in
-// increasing point index). Per block of 8 lanes the depth row comes first: a block wholly
-// behind the camera (about half of them for each camera of a surround rig) costs 3 products.
-// The append is branch-free inside a block: every lane is written, the count advances over the
-// kept ones (the capacity is whole blocks, ProjectionBuffer::reserve).
-template <PixelConvention Convention, CameraModel M>
-MVP_CLONES void project_block(const PointBlock& block, const M& model,
-                              const Rigid3<typename M::Scalar>& pose_in, ImageSize size,
-                              ProjectionBuffer<typename M::Scalar>& buf) {
-  using Scalar = typename M::Scalar;
-  using L = Lanes<Scalar>;
-  using V = typename L::Vector;
-  constexpr int lanes = L::count;
-  // Local copies: stores into dst could otherwise alias them and force reloads.
-  const Rigid3<Scalar> pose = pose_in;
-  const M m = model;
-  ProjectedPoint<Scalar>* dst = ProjectionAccess::data(buf);
-  std::size_t count = ProjectionAccess::count(buf), accepted = ProjectionAccess::accepted(buf);
-  typename L::Mask accepted_lanes{};  // per lane, the valid points of LaneProjection models
-  for (std::size_t i = 0; i < block.lanes; i += lanes) {
-    V x, y, z, depth, x_cam, y_cam;
-    L::load(block.x + i, x);
-    L::load(block.y + i, y);
-    L::load(block.z + i, z);
-    apply_row_lanes(pose, 2, x, y, z, depth);
-    // Every convention needs depth > 0.
-    if (!L::any(depth > Scalar(0))) continue;
-    apply_row_lanes(pose, 0, x, y, z, x_cam);
-    apply_row_lanes(pose, 1, x, y, z, y_cam);
-    const auto index = static_cast<PointIndex>(block.first + i);
-    if constexpr (LaneProjection<M>) {
-      V u, v;
-      typename L::Mask valid, in;
-      m.project_lanes(x_cam, y_cam, depth, u, v, valid);
-      in_image_into<Convention>(u, v, size, in);
-      accepted_lanes -= valid;  // + 1 per valid lane
-      const typename L::Mask keep = valid & in;
-      // Most blocks in front of a camera are still outside its image: no append at all.
-      if (!L::any(keep)) continue;
-      append_lanes(dst, count, index, u, v, depth, keep);
-    } else {
-      for (int l = 0; l < lanes; ++l) {
-        if (!(depth[l] > 0)) continue;
-        const auto uv = m.project(Vec3<Scalar>(x_cam[l], y_cam[l], depth[l]));
-        if (!uv) continue;
-        ++accepted;
-        const Scalar u = uv->x(), v = uv->y();
-        dst[count] = ProjectedPoint<Scalar>{index + l, u, v, depth[l]};
-        count += static_cast<std::size_t>(in_image<Convention>(u, v, size));
-      }
-    }
-  }
-  for (int l = 0; l < lanes; ++l) accepted += static_cast<std::size_t>(accepted_lanes[l]);
-  ProjectionAccess::count(buf) = count;
-  ProjectionAccess::accepted(buf) = accepted;
-}
+}  // namespace detail
+}  // namespace mvp
+
+// project_block, the inner loop: compiled for AVX2 in namespace avx2 (a build that targets
+// AVX2 has only this copy) and, where the CPU is chosen at run time (compiler.hpp,
+// MVP_AVX2_KERNELS), also for the build's target in namespace build_target. A copy's namespace
+// names its instruction set, so translation units built with and without -mavx2 may be mixed.
+#if defined(__AVX2__) || defined(MVP_AVX2_KERNELS)
+#if !defined(__AVX2__)
+#pragma GCC push_options
+#pragma GCC target("avx2")
+#endif
+#define MVP_PROJECTION_BLOCK_AVX2 1
+#define MVP_PROJECTION_BLOCK_NAMESPACE avx2
+#include "mvp/camera/projection_block.hpp"
+#undef MVP_PROJECTION_BLOCK_NAMESPACE
+#undef MVP_PROJECTION_BLOCK_AVX2
+#if !defined(__AVX2__)
+#pragma GCC pop_options
+#endif
+#endif
+#if !defined(__AVX2__)
+#define MVP_PROJECTION_BLOCK_AVX2 0
+#define MVP_PROJECTION_BLOCK_NAMESPACE build_target
+#include "mvp/camera/projection_block.hpp"
+#undef MVP_PROJECTION_BLOCK_NAMESPACE
+#undef MVP_PROJECTION_BLOCK_AVX2
+#endif
+
+namespace mvp {
+namespace detail {
 
 // Camera `cam`'s projections of one block. A camera of AnyModel dispatches here, once per
 // block, and then runs the held model's own loop.
 template <PixelConvention Convention, CameraModel M>
 void project_camera_block(const PointBlock& block, const Camera<M>& cam,
                           ProjectionBuffer<typename M::Scalar>& buf) {
-  if constexpr (is_any_model_v<M>) {
-    cam.model.visit([&](const auto& model) {
-      project_block<Convention>(block, model, cam.cam_from_lidar, cam.size, buf);
-    });
-  } else {
-    project_block<Convention>(block, cam.model, cam.cam_from_lidar, cam.size, buf);
-  }
+  const auto run = [&](const auto& model) {
+#if defined(__AVX2__)
+    avx2::project_block<Convention>(block, model, cam.cam_from_lidar, cam.size, buf);
+#else
+#if defined(MVP_AVX2_KERNELS)
+    if (cpu_has_avx2()) {
+      avx2::project_block<Convention>(block, model, cam.cam_from_lidar, cam.size, buf);
+      return;
+    }
+#endif
+    build_target::project_block<Convention>(block, model, cam.cam_from_lidar, cam.size, buf);
+#endif
+  };
+  if constexpr (is_any_model_v<M>)
+    cam.model.visit(run);
+  else
+    run(cam.model);
 }
 
 static_assert(LaneProjection<Pinhole<float>>);

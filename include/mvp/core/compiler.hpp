@@ -34,11 +34,28 @@
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
     defined(__GLIBC__) && !defined(__AVX2__) && !defined(MVP_NO_CLONES)
 #define MVP_CLONES __attribute__((target_clones("avx2", "default")))
+// MVP_AVX2_KERNELS, defined under the same conditions: a few inner loops that need an AVX2
+// instruction GCC's vector extensions do not give (movemask) are compiled twice, for the
+// build's target and under #pragma GCC target("avx2"), and cpu_has_avx2() below picks one at
+// run time (camera/projection_block.hpp says why). A build that targets AVX2 has one copy,
+// with the instruction.
+#define MVP_AVX2_KERNELS 1
 #else
 #define MVP_CLONES
 #endif
 
 namespace mvp::detail {
+
+#if defined(MVP_AVX2_KERNELS)
+// Whether this CPU runs AVX2 (read once).
+inline bool cpu_has_avx2() {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return has;
+}
+#endif
 
 // A hint that p will be read soon (no effect where the compiler has no such builtin).
 inline void prefetch(const void* p) {
