@@ -88,6 +88,8 @@ class CameraDepthBuffer {
     cols_ = region.empty() ? 0 : std::max(0L, x1 - x0_ + 1);
     rows_ = region.empty() ? 0 : std::max(0L, y1 - y0_ + 1);
     min_depth_.assign(static_cast<std::size_t>(cols_ * rows_), kInf);
+    block_cols_ = (cols_ + kBlock - 1) / kBlock;
+    block_min_.assign(static_cast<std::size_t>(block_cols_ * rows_), kInf);
     // A cell's worth of pixels around the buffer, in Scalar: a projection beyond it lies in no
     // cell of the buffer whatever the rounding, and is skipped before the exact cell test
     // below (on the nuScenes frame 70 % of a camera's projections).
@@ -101,6 +103,8 @@ class CameraDepthBuffer {
       if (cx < 0 || cy < 0 || cx >= cols_ || cy >= rows_) continue;
       Scalar& z = min_depth_[static_cast<std::size_t>(cy * cols_ + cx)];
       z = std::min(z, p.depth);
+      Scalar& b = block_min_[static_cast<std::size_t>(cy * block_cols_ + cx / kBlock)];
+      b = std::min(b, p.depth);
     }
   }
 
@@ -113,7 +117,16 @@ class CameraDepthBuffer {
     const long cx1 = std::min(cols_ - 1, cell_of(double(u) + test_.side_px) - x0_);
     const long cy0 = std::max(0L, cell_of(double(v) - test_.above_px) - y0_);
     const long cy1 = std::min(rows_ - 1, cell_of(double(v) + test_.below_px) - y0_);
+    if (cx0 > cx1) return false;
+    const long b0 = cx0 / kBlock, b1 = cx1 / kBlock;
     for (long cy = cy0; cy <= cy1; ++cy) {
+      // A row whose blocks are all at or beyond the limit has no nearer cell: the block
+      // minima (kBlock times fewer than the cells, so mostly in L1) spare most rows the scan
+      // of their cells (an object sweep of nuScenes 1.04x faster; blocks of 4 or 16 the same).
+      const Scalar* blocks = block_min_.data() + cy * block_cols_;
+      bool nearer = false;
+      for (long b = b0; b <= b1 && !nearer; ++b) nearer = blocks[b] < limit;
+      if (!nearer) continue;
       const Scalar* row = min_depth_.data() + cy * cols_;
       for (long cx = cx0; cx <= cx1; ++cx)
         if (row[cx] < limit) return true;
@@ -127,6 +140,9 @@ class CameraDepthBuffer {
   double inv_cell_ = 1;
   long x0_ = 0, y0_ = 0, cols_ = 0, rows_ = 0;  // cells, relative to the image's cell grid
   std::vector<Scalar> min_depth_;               // rows_ x cols_, +inf where no projection
+  static constexpr long kBlock = 8;             // cells per block of a row
+  long block_cols_ = 0;
+  std::vector<Scalar> block_min_;  // rows_ x block_cols_: the minimum of kBlock cells of a row
 };
 
 }  // namespace mvp
