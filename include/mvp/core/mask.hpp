@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "mvp/core/compiler.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/types.hpp"
 
@@ -57,12 +58,7 @@ class InstanceMask {
                                                     row_start_[r + 1] - row_start_[r]);
   }
 
-  bool contains(int x, int y) const {
-    if (!box_.contains(x, y)) return false;
-    for (const PixelRun& run : row_runs(y))
-      if (x < run.x_end) return x >= run.x_begin;
-    return false;
-  }
+  bool contains(int x, int y) const { return box_.contains(x, y) && row_holds(x, y); }
 
   // How deep pixel (x, y) lies inside the mask: the smallest d >= 1 such that the pixel d steps
   // away along its row or its column is not a mask pixel, capped at `cap`; 0 for a pixel
@@ -81,10 +77,13 @@ class InstanceMask {
       break;
     }
     if (!inside) return 0;
+    // Rows above and below: x lies inside the box's columns, so only the row's runs decide
+    // (through contains(), called out of line, an object sweep took 1.03x longer).
+    const auto holds = [&](int row) {
+      return row >= box_.y0 && row < box_.y1 && row_holds(x, row);
+    };
     for (int d = 1; d < best; ++d)
-      if ((y - d >= 0 && !contains(x, y - d)) ||
-          (y + d < image_size_.height && !contains(x, y + d)))
-        return d;
+      if ((y - d >= 0 && !holds(y - d)) || (y + d < image_size_.height && !holds(y + d))) return d;
     return best;
   }
 
@@ -141,6 +140,14 @@ class InstanceMask {
 
  private:
   friend class MaskBuilder;
+  // Whether row y, inside the box, has a run that holds column x.
+  MVP_ALWAYS_INLINE bool row_holds(int x, int y) const {
+    const auto r = static_cast<std::size_t>(y - box_.y0);
+    const PixelRun* run = runs_.data() + row_start_[r];
+    const PixelRun* const end = runs_.data() + row_start_[r + 1];
+    while (run != end && x >= run->x_end) ++run;
+    return run != end && x >= run->x_begin;
+  }
   ImageSize image_size_;
   PixelBox box_;
   std::vector<PixelRun> runs_;
