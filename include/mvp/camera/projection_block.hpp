@@ -16,20 +16,16 @@ namespace mvp::detail::MVP_PROJECTION_BLOCK_NAMESPACE {
 // True when any lane of the comparison result m is set. Double masks (64 bytes) keep the
 // portable form: two movemasks over them made the double projection 1.79x slower (GCC moved
 // the halves through the stack).
-template <class Mask>
-MVP_ALWAYS_INLINE inline bool any_lane(const Mask& m) {
+template <class Scalar>
+MVP_ALWAYS_INLINE inline bool any_lane(const typename Lanes<Scalar>::Mask& m) {
 #if MVP_PROJECTION_BLOCK_AVX2
-  if constexpr (sizeof(Mask) == 32) {  // 8 lanes of 32 bits (float)
+  if constexpr (sizeof(m) == 32) {  // 8 lanes of 32 bits (float)
     __m256 f;
     std::memcpy(&f, &m, sizeof f);
     return _mm256_movemask_ps(f) != 0;
   }
 #endif
-  std::uint64_t w[sizeof(Mask) / 8];
-  std::memcpy(w, &m, sizeof w);
-  std::uint64_t acc = 0;
-  for (const std::uint64_t x : w) acc |= x;
-  return acc != 0;
+  return Lanes<Scalar>::any(m);
 }
 
 // The projections of one PointBlock into one camera, appended to buf (in lane order, so in
@@ -59,7 +55,7 @@ void project_block(const PointBlock& block, const M& model,
     L::load(block.z + i, z);
     apply_row_lanes(pose, 2, x, y, z, depth);
     // Every convention needs depth > 0.
-    if (!any_lane(depth > Scalar(0))) continue;
+    if (!any_lane<Scalar>(depth > Scalar(0))) continue;
     apply_row_lanes(pose, 0, x, y, z, x_cam);
     apply_row_lanes(pose, 1, x, y, z, y_cam);
     const auto index = static_cast<PointIndex>(block.first + i);
@@ -71,7 +67,7 @@ void project_block(const PointBlock& block, const M& model,
       accepted_lanes -= valid;  // + 1 per valid lane
       const typename L::Mask keep = valid & in;
       // Most blocks in front of a camera are still outside its image: no append at all.
-      if (!any_lane(keep)) continue;
+      if (!any_lane<Scalar>(keep)) continue;
       append_lanes(dst, count, index, u, v, depth, keep);
     } else {
       for (int l = 0; l < lanes; ++l) {

@@ -366,8 +366,8 @@ class VirtualPointGenerator {
     // written, the count advances over the kept ones), then their pixels.
     ws.candidates.resize(n);
     ws.cells.resize(n);
-    const std::uint32_t* cell_at = ws.cells.data();
     detail::cells_of<shift>(proj.points(), cols, ws.cells.data());
+    const std::uint32_t* cell_at = ws.cells.data();
     std::size_t m = 0;
     for (std::size_t j = 0; j < n; ++j) {
       ws.candidates[m] = static_cast<std::uint32_t>(j);
