@@ -6,11 +6,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <iterator>
+#include <limits>
+#include <numeric>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "mvp/completion/strategies.hpp"
+#include "mvp/core/random.hpp"
 #include "mvp/generator/generator.hpp"
 #include "mvp/sampling/given.hpp"
 #include "mvp/sampling/uniform.hpp"
@@ -337,5 +342,35 @@ TEST_CASE_TEMPLATE("on the synthetic scene, a pedestrian before a wall gets no w
     CHECK(obj[0] > 100);
     CHECK(obj[1] == 0);  // no source on the wall
     CHECK(obj[2] == 0);  // every virtual point within 1 m of its box
+  }
+}
+
+TEST_CASE_TEMPLATE("order_by_depth sorts by depth, ties by index, as the comparison does", S, float,
+                   double) {
+  // The float path sorts integer keys made of the depth's bits: against a stable sort by <
+  // (equal depths keep their index order), with negative depths, -0 and +0 (equal under <),
+  // infinities and many ties.
+  mvp::SplitMix64 rng(21);
+  std::vector<std::uint32_t> order;
+  std::vector<std::uint64_t> keys;
+  const S specials[] = {
+      S(0),        -S(0),        S(-1.5), S(1e-30), -S(1e-30),
+      S(INFINITY), -S(INFINITY), S(3),    S(3),     std::numeric_limits<S>::denorm_min()};
+  for (int trial = 0; trial < 200; ++trial) {
+    const std::size_t n = rng.uniform_below(120);
+    std::vector<S> depth(n);
+    for (S& z : depth) {
+      const auto pick = rng.uniform_below(4);
+      z = pick == 0   ? specials[rng.uniform_below(std::size(specials))]
+          : pick == 1 ? S(int(rng.uniform_below(5)))  // ties
+                      : S(-50 + 100 * rng.uniform01());
+    }
+    std::vector<std::uint32_t> want(n);
+    std::iota(want.begin(), want.end(), 0u);
+    std::stable_sort(want.begin(), want.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return depth[a] < depth[b]; });
+    mvp::detail::order_by_depth(std::span<const S>(depth), order, keys);
+    CAPTURE(trial);
+    CHECK(order == want);
   }
 }

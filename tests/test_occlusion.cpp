@@ -1,14 +1,22 @@
 // The occlusion step (completion/occlusion.hpp): CameraDepthBuffer against a brute-force
-// reading of its definition, float and double; OcclusionTest validation.
+// reading of its definition, float and double, built from all projections or from a subset;
+// the generator's hidden counts against the same reading over every projection of a camera;
+// OcclusionTest validation.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
+#include "mvp/completion/object.hpp"
 #include "mvp/completion/occlusion.hpp"
 #include "mvp/core/error.hpp"
 #include "mvp/core/random.hpp"
+#include "mvp/generator/generator.hpp"
+#include "mvp/sampling/uniform.hpp"
+#include "mvp/sim/scene.hpp"
 
 namespace {
 
@@ -78,6 +86,110 @@ TEST_CASE_TEMPLATE("CameraDepthBuffer::hidden follows its definition", S, float,
     }
     if (trial == 0) CHECK(hidden > 0);
   }
+}
+
+TEST_CASE_TEMPLATE("CameraDepthBuffer from the projections in a box's reach answers as from all", S,
+                   float, double) {
+  // OcclusionTest::reach: a buffer built from the projections in the reach of a box answers,
+  // for every query at a pixel of the box, as the definition over all projections.
+  const mvp::ImageSize size{320, 200};
+  mvp::SplitMix64 rng(12);
+  auto uniform = [&](double lo, double hi) { return S(lo + (hi - lo) * rng.uniform01()); };
+  mvp::CameraDepthBuffer<S> buffer;
+  std::size_t left_out = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    mvp::OcclusionTest t;
+    t.cell_px = 1 + double(rng.uniform_below(6)) + (trial % 3 == 0 ? 0.5 : 0.0);
+    t.side_px = double(rng.uniform_below(12)) + (trial % 2 == 0 ? 0.25 : 0.0);
+    t.above_px = double(rng.uniform_below(6));
+    t.below_px = double(rng.uniform_below(24));
+    t.margin_m = 0.5 * double(rng.uniform_below(3));
+    t.margin_rel = 0.05 * double(rng.uniform_below(3));
+    const int x0 = int(rng.uniform_below(280)), y0 = int(rng.uniform_below(170));
+    const mvp::PixelBox box{x0, y0, std::min(size.width, x0 + 1 + int(rng.uniform_below(60))),
+                            std::min(size.height, y0 + 1 + int(rng.uniform_below(40)))};
+    const mvp::PixelBox reach = t.reach(box, size);
+    // Dense near the reach's edges, where a reach one pixel too small loses a projection.
+    std::vector<mvp::ProjectedPoint<S>> pts;
+    std::vector<std::uint32_t> inside;
+    for (int i = 0; i < 1500; ++i) {
+      const S u = uniform(std::max(0, reach.x0 - 6), std::min(size.width, reach.x1 + 6) - 1e-3);
+      const S v = uniform(std::max(0, reach.y0 - 6), std::min(size.height, reach.y1 + 6) - 1e-3);
+      pts.push_back({i, u, v, uniform(1, 40)});
+      if (reach.contains(int(std::floor(u)), int(std::floor(v))))
+        inside.push_back(std::uint32_t(i));
+    }
+    left_out += pts.size() - inside.size();
+    buffer.build(pts, inside, size, box, t);
+    for (int q = 0; q < 300; ++q) {
+      const S u = uniform(box.x0, box.x1 - 1e-3), v = uniform(box.y0, box.y1 - 1e-3);
+      const S z = uniform(1, 45);
+      CAPTURE(trial);
+      CAPTURE(q);
+      CHECK(buffer.hidden(u, v, z) == brute_hidden(pts, t, size, box, u, v, z));
+    }
+  }
+  CHECK(left_out > 0);
+}
+
+TEST_CASE_TEMPLATE("the generator's hidden counts follow the definition over all projections", S,
+                   float, double) {
+  // Per detection, frustum_hidden = the members (AllMasks) hidden by the definition over every
+  // projection of the camera, the region being the box around the camera's masks; the
+  // generator builds its z-buffer only from the projections in the masks' reach.
+  mvp::sim::SceneConfig config;
+  config.rig.image_size = {640, 360};
+  config.detection.mask_dilation_px = 2;
+  mvp::SplitMix64 rng(13);
+  std::size_t hidden_total = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    config.seed = std::uint64_t(trial);
+    const auto scene = mvp::sim::make_scene<S>(config);
+    mvp::OcclusionTest t;
+    // Windows of up to three of the generator's 32 px cells, so that a reach short by a cell
+    // loses projections.
+    t.cell_px = 1 + double(rng.uniform_below(16));
+    t.side_px = double(rng.uniform_below(48));
+    t.above_px = double(rng.uniform_below(24));
+    t.below_px = double(rng.uniform_below(96));
+    const mvp::ObjectNearest strategy(t, {}, {});
+    const mvp::VirtualPointGenerator<mvp::Pinhole<S>, mvp::UniformSampler, mvp::ObjectNearest> gen(
+        mvp::UniformSampler(5, false), strategy, {});
+    typename decltype(gen)::Workspace ws;
+    mvp::GeneratorOutput<S> out;
+    gen.generate(scene.cloud(), scene.cameras, scene.detections, ws, out);
+
+    std::vector<mvp::ProjectionBuffer<S>> proj(scene.cameras.size());
+    mvp::project_points(scene.cloud(), std::span<const mvp::Camera<mvp::Pinhole<S>>>(scene.cameras),
+                        std::span<mvp::ProjectionBuffer<S>>(proj));
+    for (std::size_t c = 0; c < scene.cameras.size(); ++c) {
+      const std::vector<mvp::ProjectedPoint<S>> all(proj[c].points().begin(),
+                                                    proj[c].points().end());
+      mvp::PixelBox region;
+      for (const auto& d : scene.detections) {
+        const mvp::PixelBox b = d.mask.box();
+        if (std::size_t(d.camera) != c || b.empty()) continue;
+        region = region.empty()
+                     ? b
+                     : mvp::PixelBox{std::min(region.x0, b.x0), std::min(region.y0, b.y0),
+                                     std::max(region.x1, b.x1), std::max(region.y1, b.y1)};
+      }
+      for (std::size_t k = 0; k < scene.detections.size(); ++k) {
+        const auto& d = scene.detections[k];
+        if (std::size_t(d.camera) != c) continue;
+        std::size_t hidden = 0;
+        for (const auto& p : all)
+          if (d.mask.contains(int(std::floor(p.u)), int(std::floor(p.v))) &&
+              brute_hidden(all, t, scene.cameras[c].size, region, p.u, p.v, p.depth))
+            ++hidden;
+        CAPTURE(trial);
+        CAPTURE(k);
+        CHECK(out.detection_stats[k].frustum_hidden == hidden);
+        hidden_total += hidden;
+      }
+    }
+  }
+  CHECK(hidden_total > 0);
 }
 
 TEST_CASE_TEMPLATE(

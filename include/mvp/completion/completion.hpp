@@ -89,6 +89,7 @@ struct CompletionScratch {
   std::vector<Neighbor<Scalar>> neighbors;
   std::vector<Scalar> values;
   std::vector<std::uint32_t> order;
+  std::vector<std::uint64_t> keys;  // sort keys (ObjectDepthModel)
 };
 
 // The strategy's prepare step given the mask (MaskPrepare) or without it (FrustumPrepare).

@@ -34,10 +34,14 @@
 // weighted pixel and gets nothing (recall); an object without any lidar point of its own
 // cannot be recognised when another surface's points fill its interior.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numeric>
 #include <optional>
+#include <span>
 #include <string_view>
+#include <type_traits>
+#include <vector>
 
 #include "mvp/camera/pixel_convention.hpp"
 #include "mvp/completion/completion.hpp"
@@ -48,6 +52,34 @@
 #include "mvp/core/type_list.hpp"
 
 namespace mvp {
+
+namespace detail {
+// order = 0 .. n - 1 sorted by ascending depth[i], ties by index: the order of < for any depths
+// but NaN. For float, the (depth, index) pairs are sorted as 64-bit integers, the depth's bits
+// in the high half made order-preserving (negative depths flipped, -0 taken as +0), so that the
+// comparisons load nothing through the indices (an object sweep of nuScenes 1.01x faster).
+template <class Scalar>
+void order_by_depth(std::span<const Scalar> depth, std::vector<std::uint32_t>& order,
+                    std::vector<std::uint64_t>& keys) {
+  const std::size_t n = depth.size();
+  order.resize(n);
+  if constexpr (std::is_same_v<Scalar, float>) {
+    keys.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto bits = std::bit_cast<std::uint32_t>(depth[i] + 0.f);  // -0 + 0 = +0
+      const std::uint32_t ordered = bits ^ ((0u - (bits >> 31)) | 0x80000000u);
+      keys[i] = std::uint64_t{ordered} << 32 | i;
+    }
+    std::sort(keys.begin(), keys.end());
+    for (std::size_t k = 0; k < n; ++k) order[k] = static_cast<std::uint32_t>(keys[k]);
+  } else {
+    std::iota(order.begin(), order.end(), std::uint32_t{0});
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+      return depth[a] < depth[b] || (depth[a] == depth[b] && a < b);
+    });
+  }
+}
+}  // namespace detail
 
 struct ObjectDepthModel {
   double gap_m = 0.5;     // absolute depth gap that separates clusters, metres
@@ -89,11 +121,7 @@ struct ObjectDepthModel {
     const std::size_t n = f.size();
     if (n == 0) return 0;
     // s.order: point indices by ascending depth (ties by index).
-    s.order.resize(n);
-    std::iota(s.order.begin(), s.order.end(), std::uint32_t{0});
-    std::sort(s.order.begin(), s.order.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return f.depth[a] < f.depth[b] || (f.depth[a] == f.depth[b] && a < b);
-    });
+    detail::order_by_depth(std::span<const Scalar>(f.depth), s.order, s.keys);
     const auto depth_at = [&](std::size_t k) { return f.depth[s.order[k]]; };
     std::size_t clusters = 0;
     detail::for_each_depth_cluster(n, depth_at, gap_m, gap_rel,

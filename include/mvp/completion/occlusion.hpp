@@ -58,6 +58,19 @@ struct OcclusionTest {
     check("margin_rel", margin_rel, 0);
     if (cell_px > 4096) detail::fail("OcclusionTest: cell_px = ", cell_px, " (must be <= 4096)");
   }
+
+  // The pixels, clipped to the image, that hold every projection whose z-buffer cell
+  // CameraDepthBuffer::hidden can read for a query at a pixel of `box`: the window reaches
+  // side_px, above_px and below_px beyond the query, and the cells it overlaps one cell_px
+  // farther; one pixel more absorbs the rounding of the cell computation.
+  PixelBox reach(PixelBox box, ImageSize size) const {
+    const auto extent = [&](double px) {
+      return static_cast<int>(std::min(std::ceil(px + cell_px) + 1, double(1 << 30)));
+    };
+    const int side = extent(side_px), above = extent(above_px), below = extent(below_px);
+    return PixelBox{std::max(0, box.x0 - side), std::max(0, box.y0 - above),
+                    std::min(size.width, box.x1 + side), std::min(size.height, box.y1 + below)};
+  }
 };
 
 // A strategy that asks the generator for the occlusion step.
@@ -76,36 +89,20 @@ class CameraDepthBuffer {
   // asked, the buffer covers it grown by the test's window. `test` must be valid.
   void build(std::span<const ProjectedPoint<Scalar>> points, ImageSize size, PixelBox region,
              const OcclusionTest& test) {
-    test_ = test;
-    inv_cell_ = 1 / test.cell_px;
-    const auto cell_of = [&](double px) { return floor_to<long>(px * inv_cell_); };
-    const PixelBox clip{0, 0, size.width, size.height};
-    // The cells a query anywhere in the region can reach, clipped to the image.
-    x0_ = cell_of(std::max<double>(clip.x0, region.x0 - test.side_px));
-    y0_ = cell_of(std::max<double>(clip.y0, region.y0 - test.above_px));
-    const long x1 = cell_of(std::min<double>(clip.x1, region.x1 + test.side_px));
-    const long y1 = cell_of(std::min<double>(clip.y1, region.y1 + test.below_px));
-    cols_ = region.empty() ? 0 : std::max(0L, x1 - x0_ + 1);
-    rows_ = region.empty() ? 0 : std::max(0L, y1 - y0_ + 1);
-    min_depth_.assign(static_cast<std::size_t>(cols_ * rows_), kInf);
-    block_cols_ = (cols_ + kBlock - 1) / kBlock;
-    block_min_.assign(static_cast<std::size_t>(block_cols_ * rows_), kInf);
-    // A cell's worth of pixels around the buffer, in Scalar: a projection beyond it lies in no
-    // cell of the buffer whatever the rounding, and is skipped before the exact cell test
-    // below (on the nuScenes frame 70 % of a camera's projections).
-    const auto lo_u = Scalar((double(x0_) - 1) * test.cell_px),
-               hi_u = Scalar((double(x0_ + cols_) + 1) * test.cell_px),
-               lo_v = Scalar((double(y0_) - 1) * test.cell_px),
-               hi_v = Scalar((double(y0_ + rows_) + 1) * test.cell_px);
-    for (const ProjectedPoint<Scalar>& p : points) {
-      if (p.u < lo_u || p.u >= hi_u || p.v < lo_v || p.v >= hi_v) continue;
-      const long cx = cell_of(double(p.u)) - x0_, cy = cell_of(double(p.v)) - y0_;
-      if (cx < 0 || cy < 0 || cx >= cols_ || cy >= rows_) continue;
-      Scalar& z = min_depth_[static_cast<std::size_t>(cy * cols_ + cx)];
-      z = std::min(z, p.depth);
-      Scalar& b = block_min_[static_cast<std::size_t>(cy * block_cols_ + cx / kBlock)];
-      b = std::min(b, p.depth);
-    }
+    build_from(
+        points.size(), [&](std::size_t i) -> const ProjectedPoint<Scalar>& { return points[i]; },
+        size, region, test);
+  }
+  // The same from the projections points[i], i in `which`. hidden() answers as if built from
+  // all of them wherever its window holds no cell of a projection left out: the generator
+  // passes the projections in the reach (OcclusionTest::reach) of some mask box, and asks
+  // only at pixels of those masks.
+  void build(std::span<const ProjectedPoint<Scalar>> points, std::span<const std::uint32_t> which,
+             ImageSize size, PixelBox region, const OcclusionTest& test) {
+    build_from(
+        which.size(),
+        [&](std::size_t i) -> const ProjectedPoint<Scalar>& { return points[which[i]]; }, size,
+        region, test);
   }
 
   // Whether a point at pixel (u, v) with camera depth z is hidden behind a nearer projection of
@@ -135,6 +132,42 @@ class CameraDepthBuffer {
   }
 
  private:
+  template <class PointAt>
+  void build_from(std::size_t n, PointAt&& point_at, ImageSize size, PixelBox region,
+                  const OcclusionTest& test) {
+    test_ = test;
+    inv_cell_ = 1 / test.cell_px;
+    const auto cell_of = [&](double px) { return floor_to<long>(px * inv_cell_); };
+    const PixelBox clip{0, 0, size.width, size.height};
+    // The cells a query anywhere in the region can reach, clipped to the image.
+    x0_ = cell_of(std::max<double>(clip.x0, region.x0 - test.side_px));
+    y0_ = cell_of(std::max<double>(clip.y0, region.y0 - test.above_px));
+    const long x1 = cell_of(std::min<double>(clip.x1, region.x1 + test.side_px));
+    const long y1 = cell_of(std::min<double>(clip.y1, region.y1 + test.below_px));
+    cols_ = region.empty() ? 0 : std::max(0L, x1 - x0_ + 1);
+    rows_ = region.empty() ? 0 : std::max(0L, y1 - y0_ + 1);
+    min_depth_.assign(static_cast<std::size_t>(cols_ * rows_), kInf);
+    block_cols_ = (cols_ + kBlock - 1) / kBlock;
+    block_min_.assign(static_cast<std::size_t>(block_cols_ * rows_), kInf);
+    // A cell's worth of pixels around the buffer, in Scalar: a projection beyond it lies in no
+    // cell of the buffer whatever the rounding, and is skipped before the exact cell test
+    // below (on the nuScenes frame 70 % of a camera's projections).
+    const auto lo_u = Scalar((double(x0_) - 1) * test.cell_px),
+               hi_u = Scalar((double(x0_ + cols_) + 1) * test.cell_px),
+               lo_v = Scalar((double(y0_) - 1) * test.cell_px),
+               hi_v = Scalar((double(y0_ + rows_) + 1) * test.cell_px);
+    for (std::size_t i = 0; i < n; ++i) {
+      const ProjectedPoint<Scalar>& p = point_at(i);
+      if (p.u < lo_u || p.u >= hi_u || p.v < lo_v || p.v >= hi_v) continue;
+      const long cx = cell_of(double(p.u)) - x0_, cy = cell_of(double(p.v)) - y0_;
+      if (cx < 0 || cy < 0 || cx >= cols_ || cy >= rows_) continue;
+      Scalar& z = min_depth_[static_cast<std::size_t>(cy * cols_ + cx)];
+      z = std::min(z, p.depth);
+      Scalar& b = block_min_[static_cast<std::size_t>(cy * block_cols_ + cx / kBlock)];
+      b = std::min(b, p.depth);
+    }
+  }
+
   static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
   OcclusionTest test_;
   double inv_cell_ = 1;

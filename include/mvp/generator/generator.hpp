@@ -47,6 +47,7 @@
 #include "mvp/core/compiler.hpp"
 #include "mvp/core/detection.hpp"
 #include "mvp/core/error.hpp"
+#include "mvp/core/grow.hpp"
 #include "mvp/core/helper_threads.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/core/random.hpp"
@@ -97,8 +98,11 @@ MVP_CLONES void cells_of(std::span<const ProjectedPoint<Scalar>> proj, int cols,
 // One camera's scratch for steps 2-4.
 template <class Scalar, class Index>
 struct CameraScratch {
-  std::vector<std::uint8_t> covered;        // per 32 px image cell: some mask box overlaps it
+  std::vector<std::uint8_t> covered;        // per 32 px image cell: bit 0, some mask box
+                                            // overlaps it; bit 1, some box's occlusion reach
   std::vector<std::uint32_t> candidates;    // projections in covered cells, ascending
+  std::vector<std::uint32_t> reached;       // projections in cells of bit 1 (UsesOcclusion)
+  std::size_t num_reached = 0;              // ... the first num_reached of them
   std::vector<std::pair<int, int>> pixels;  // per candidate: (floor(u), floor(v))
   std::vector<std::uint32_t> cell_start;    // candidates bucketed by cell
   std::vector<std::uint32_t> cell_items;    // candidate slots
@@ -342,11 +346,12 @@ class VirtualPointGenerator {
   // mask visits only the candidates of the cells its box overlaps instead of every projection
   // testing every mask. Under an exclusive policy (FirstOwner) masks are visited in list order
   // and a projection joins the first mask that contains it.
-  MVP_STAGE static void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
-                                       std::span<const Detection> detections,
-                                       std::span<const std::uint32_t> order,
-                                       detail::CameraScratch<Scalar, Index>& ws,
-                                       detail::CameraResult<Scalar>& r) {
+  MVP_STAGE void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
+                                std::span<const Detection> detections,
+                                std::span<const std::uint32_t> order,
+                                detail::CameraScratch<Scalar, Index>& ws,
+                                detail::CameraResult<Scalar>& r) const {
+    [[maybe_unused]] const OcclusionTest occlusion = occlusion_test();
     constexpr int shift = 5;  // 32-pixel cells
     const int cols = (size.width + (1 << shift) - 1) >> shift;
     const int rows = (size.height + (1 << shift) - 1) >> shift;
@@ -360,20 +365,41 @@ class VirtualPointGenerator {
     ws.covered.assign(cells, 0);
     for (const std::uint32_t det : order) {
       const PixelBox box = detections[det].mask.box();
-      if (!box.empty()) for_each_cell(box, [&](std::size_t cell) { ws.covered[cell] = 1; });
+      if (box.empty()) continue;
+      for_each_cell(box, [&](std::size_t cell) { ws.covered[cell] |= 1; });
+      if constexpr (UsesOcclusion<Completion>)
+        for_each_cell(occlusion.reach(box, size), [&](std::size_t cell) { ws.covered[cell] |= 2; });
     }
     // Candidates in ascending projection index (a branch-free append: every projection is
-    // written, the count advances over the kept ones), then their pixels.
-    ws.candidates.resize(n);
-    ws.cells.resize(n);
+    // written, the count advances over the kept ones), then their pixels. For the occlusion
+    // step, first the projections that its z-buffer needs, those in the masks' reach (on
+    // nuScenes a fifth of them), so that its build does not scan them all; the candidates, in
+    // the boxes and so in the reach, are then taken from those.
+    // (Grown, never resized down: the next camera's larger size would re-initialise them.)
+    detail::grow(ws.candidates, n);
+    detail::grow(ws.cells, n);
     detail::cells_of<shift>(proj.points(), cols, ws.cells.data());
     const std::uint32_t* cell_at = ws.cells.data();
     std::size_t m = 0;
-    for (std::size_t j = 0; j < n; ++j) {
-      ws.candidates[m] = static_cast<std::uint32_t>(j);
-      m += ws.covered[cell_at[j]];
+    if constexpr (UsesOcclusion<Completion>) {
+      detail::grow(ws.reached, n);
+      std::size_t reached = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        ws.reached[reached] = static_cast<std::uint32_t>(j);
+        reached += ws.covered[cell_at[j]] >> 1;
+      }
+      ws.num_reached = reached;
+      for (std::size_t i = 0; i < reached; ++i) {
+        ws.candidates[m] = ws.reached[i];
+        m += ws.covered[cell_at[ws.reached[i]]] & 1;
+      }
+    } else {
+      for (std::size_t j = 0; j < n; ++j) {
+        ws.candidates[m] = static_cast<std::uint32_t>(j);
+        m += ws.covered[cell_at[j]];
+      }
     }
-    ws.pixels.resize(m);
+    detail::grow(ws.pixels, m);
     for (std::size_t i = 0; i < m; ++i)
       ws.pixels[i] = {pixel_of_in_image(proj[ws.candidates[i]].u),
                       pixel_of_in_image(proj[ws.candidates[i]].v)};
@@ -387,7 +413,7 @@ class VirtualPointGenerator {
       at += std::exchange(ws.cursor[c], at);
     }
     ws.cell_start[cells] = at;
-    ws.cell_items.resize(m);
+    detail::grow(ws.cell_items, m);
     for (std::size_t i = 0; i < m; ++i)
       ws.cell_items[ws.cursor[cell_at[ws.candidates[i]]]++] = static_cast<std::uint32_t>(i);
     if constexpr (Frustum::exclusive) ws.owned.assign(m, 0);
@@ -442,7 +468,17 @@ class VirtualPointGenerator {
                               : PixelBox{std::min(region.x0, b.x0), std::min(region.y0, b.y0),
                                          std::max(region.x1, b.x1), std::max(region.y1, b.y1)};
     }
-    ws.depth_buffer.build(proj.points(), size, region, completion_.occlusion);
+    ws.depth_buffer.build(proj.points(),
+                          std::span<const std::uint32_t>(ws.reached.data(), ws.num_reached), size,
+                          region, completion_.occlusion);
+  }
+
+  // The strategy's occlusion test (a default one for strategies without it, unused).
+  OcclusionTest occlusion_test() const {
+    if constexpr (UsesOcclusion<Completion>)
+      return completion_.occlusion;
+    else
+      return {};
   }
 
   MVP_STAGE void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,

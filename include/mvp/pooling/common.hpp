@@ -43,6 +43,7 @@
 
 #include "mvp/core/compiler.hpp"
 #include "mvp/core/error.hpp"
+#include "mvp/core/grow.hpp"
 #include "mvp/core/point_cloud.hpp"
 #include "mvp/index/voxel_grid.hpp"
 
@@ -100,12 +101,6 @@ struct WorkspaceBuffers {
 };
 
 struct WorkspaceAccess;
-
-// Keeps the size of v at least n (never shrinks, so repeated calls do not re-initialise).
-template <class T>
-void grow(std::vector<T>& v, std::size_t n) {
-  if (v.size() < n) v.resize(n);
-}
 
 inline VoxelCoord coord_from_zyx(const std::int32_t* zyx) {
   return {zyx[2], zyx[1], zyx[0]};
