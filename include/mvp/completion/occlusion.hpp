@@ -31,7 +31,9 @@
 
 #include "mvp/camera/pixel_convention.hpp"
 #include "mvp/camera/projection.hpp"
+#include "mvp/core/compiler.hpp"
 #include "mvp/core/error.hpp"
+#include "mvp/core/grow.hpp"
 #include "mvp/core/mask.hpp"
 #include "mvp/core/types.hpp"
 
@@ -82,6 +84,15 @@ concept UsesOcclusion = requires(const C& c) {
 // The coarse z-buffer of one camera over a rectangle of its image (the region where hidden
 // tests will be asked: the camera's masks). Reused from sweep to sweep without allocating once
 // it has seen its largest region.
+namespace detail {
+// value into p[0 .. n), with an AVX2 clone: its 32-byte stores (the baseline build has 16-byte
+// ones) reset the z-buffer, about 500 KB a nuScenes sweep, in half the instructions.
+template <class Scalar>
+MVP_CLONES void fill_cells(Scalar* p, std::size_t n, Scalar value) {
+  for (std::size_t i = 0; i < n; ++i) p[i] = value;
+}
+}  // namespace detail
+
 template <class Scalar>
 class CameraDepthBuffer {
  public:
@@ -116,6 +127,17 @@ class CameraDepthBuffer {
     const long cy1 = std::min(rows_ - 1, cell_of(double(v) + test_.below_px) - y0_);
     if (cx0 > cx1) return false;
     const long b0 = cx0 / kBlock, b1 = cx1 / kBlock;
+    if (b1 - b0 <= 1) {
+      // The window's cells lie in at most two blocks of each row (the default window, 5 cells,
+      // always): first whether any row has a nearer block, without a branch per row; most
+      // frustum points have none.
+      bool any = false;
+      for (long cy = cy0; cy <= cy1; ++cy) {
+        const Scalar* blocks = block_min_.data() + cy * block_cols_;
+        any |= (blocks[b0] < limit) | (blocks[b1] < limit);
+      }
+      if (!any) return false;
+    }
     for (long cy = cy0; cy <= cy1; ++cy) {
       // A row whose blocks are all at or beyond the limit has no nearer cell: the block
       // minima (kBlock times fewer than the cells, so mostly in L1) spare most rows the scan
@@ -146,9 +168,13 @@ class CameraDepthBuffer {
     const long y1 = cell_of(std::min<double>(clip.y1, region.y1 + test.below_px));
     cols_ = region.empty() ? 0 : std::max(0L, x1 - x0_ + 1);
     rows_ = region.empty() ? 0 : std::max(0L, y1 - y0_ + 1);
-    min_depth_.assign(static_cast<std::size_t>(cols_ * rows_), kInf);
     block_cols_ = (cols_ + kBlock - 1) / kBlock;
-    block_min_.assign(static_cast<std::size_t>(block_cols_ * rows_), kInf);
+    const auto cells = static_cast<std::size_t>(cols_ * rows_),
+               blocks = static_cast<std::size_t>(block_cols_ * rows_);
+    detail::grow(min_depth_, cells);
+    detail::grow(block_min_, blocks);
+    detail::fill_cells(min_depth_.data(), cells, kInf);
+    detail::fill_cells(block_min_.data(), blocks, kInf);
     // A cell's worth of pixels around the buffer, in Scalar: a projection beyond it lies in no
     // cell of the buffer whatever the rounding, and is skipped before the exact cell test
     // below (on the nuScenes frame 70 % of a camera's projections).
@@ -172,10 +198,10 @@ class CameraDepthBuffer {
   OcclusionTest test_;
   double inv_cell_ = 1;
   long x0_ = 0, y0_ = 0, cols_ = 0, rows_ = 0;  // cells, relative to the image's cell grid
-  std::vector<Scalar> min_depth_;               // rows_ x cols_, +inf where no projection
-  static constexpr long kBlock = 8;             // cells per block of a row
+  std::vector<Scalar> min_depth_;    // rows_ x cols_ (at least), +inf where no projection
+  static constexpr long kBlock = 8;  // cells per block of a row
   long block_cols_ = 0;
-  std::vector<Scalar> block_min_;  // rows_ x block_cols_: the minimum of kBlock cells of a row
+  std::vector<Scalar> block_min_;  // rows_ x block_cols_ (at least): minima of kBlock cells
 };
 
 }  // namespace mvp
