@@ -374,3 +374,145 @@ TEST_CASE_TEMPLATE("order_by_depth sorts by depth, ties by index, as the compari
     CHECK(order == want);
   }
 }
+
+namespace {
+
+// InstanceMask::inset read from its definition, pixel by pixel through contains(): the smallest
+// d >= 1 whose pixel d steps along the row or the column, inside the image, is not in the mask.
+int brute_inset(const mvp::InstanceMask& mask, int x, int y, int cap) {
+  if (!mask.contains(x, y)) return 0;
+  const mvp::ImageSize s = mask.image_size();
+  for (int d = 1; d < cap; ++d) {
+    const auto out = [&](int px, int py) {
+      return px >= 0 && py >= 0 && px < s.width && py < s.height && !mask.contains(px, py);
+    };
+    if (out(x - d, y) || out(x + d, y) || out(x, y - d) || out(x, y + d)) return d;
+  }
+  return cap;
+}
+
+// ObjectDepthModel::apply read from its definition (object.hpp): the point indices it keeps,
+// in order.
+template <class S>
+std::vector<mvp::PointIndex> reference_keep(const mvp::FrustumBuffers<S>& f,
+                                            const mvp::InstanceMask& mask,
+                                            const mvp::ObjectDepthModel& m) {
+  const std::size_t n = f.size();
+  std::vector<std::size_t> by_depth(n);
+  std::iota(by_depth.begin(), by_depth.end(), std::size_t{0});
+  std::stable_sort(by_depth.begin(), by_depth.end(),
+                   [&](std::size_t a, std::size_t b) { return f.depth[a] < f.depth[b]; });
+  std::vector<int> w(n);
+  for (std::size_t i = 0; i < n; ++i)
+    w[i] = std::max(0, brute_inset(mask, int(std::floor(f.uv[i].x())), int(std::floor(f.uv[i].y())),
+                                   m.border_px + m.max_weight) -
+                           m.border_px);
+  // Clusters of the sorted depths: a new one where the gap exceeds gap_m + gap_rel z.
+  std::vector<std::vector<std::size_t>> clusters;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = by_depth[k];
+    if (k == 0 || double(f.depth[i]) - double(f.depth[by_depth[k - 1]]) >
+                      m.gap_m + m.gap_rel * double(f.depth[by_depth[k - 1]]))
+      clusters.emplace_back();
+    clusters.back().push_back(i);
+  }
+  const auto weight_of = [&](const std::vector<std::size_t>& c) {
+    double sum = 0;
+    for (const std::size_t i : c) sum += w[i];
+    return sum;
+  };
+  double total = 0, heaviest = 0;
+  for (const auto& c : clusters) {
+    total += weight_of(c);
+    heaviest = std::max(heaviest, weight_of(c));
+  }
+  if (n == 0) return {};
+  if (total == 0) return {};
+  std::vector<std::size_t> keep;
+  if (clusters.size() == 1) {
+    keep = clusters[0];
+  } else {
+    for (const auto& c : clusters)
+      if (weight_of(c) >= m.min_weight_share * heaviest) {
+        keep = c;
+        break;
+      }
+  }
+  if (keep.size() < m.min_points) return {};
+  std::sort(keep.begin(), keep.end());
+  std::vector<mvp::PointIndex> out;
+  for (const std::size_t i : keep) out.push_back(f.index[i]);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("ObjectDepthModel::apply follows its definition on random frustums", S, float,
+                   double) {
+  // Random blob masks (one or two runs a row, some touching the image edge), points in and
+  // around them at depths drawn around a few surfaces, random parameters: the kept points and
+  // the removed count against the definition, read with a brute-force inset. Covers the nearest
+  // cluster taken without the others' weights and the full comparison.
+  const mvp::ImageSize size{120, 90};
+  mvp::SplitMix64 rng(22);
+  std::size_t multi = 0, kept_nearest = 0, kept_other = 0, dropped = 0;
+  mvp::CompletionScratch<S> scratch;
+  for (int trial = 0; trial < 600; ++trial) {
+    mvp::MaskBuilder b(size);
+    const int y0 = int(rng.uniform_below(60)), h = 1 + int(rng.uniform_below(30));
+    int cx = int(rng.uniform_below(120)), half = 2 + int(rng.uniform_below(20));
+    for (int y = y0; y < std::min(size.height, y0 + h); ++y) {
+      cx = std::clamp(cx + int(rng.uniform_below(5)) - 2, 0, size.width - 1);
+      half = std::clamp(half + int(rng.uniform_below(5)) - 2, 1, 40);
+      const int x0 = std::max(0, cx - half), x1 = std::min(size.width, cx + half);
+      if (rng.uniform_below(6) == 0 && x1 - x0 > 6) {  // a gap: two runs
+        const int g = x0 + 2 + int(rng.uniform_below(std::uint32_t(x1 - x0 - 4)));
+        b.add_run(y, x0, g);
+        b.add_run(y, g + 1, x1);
+      } else {
+        b.add_run(y, x0, x1);
+      }
+    }
+    const mvp::InstanceMask mask = std::move(b).build();
+    const mvp::PixelBox box = mask.box();
+    mvp::ObjectDepthModel m;
+    m.gap_m = 0.2 * double(rng.uniform_below(4));
+    m.gap_rel = 0.01 * double(rng.uniform_below(4));
+    m.border_px = int(rng.uniform_below(4));
+    m.max_weight = 1 + int(rng.uniform_below(6));
+    m.min_weight_share = 0.25 * double(1 + rng.uniform_below(4));
+    m.min_points = 1 + rng.uniform_below(4);
+    const int surfaces = 1 + int(rng.uniform_below(4));
+    std::vector<double> depth_of(static_cast<std::size_t>(surfaces));
+    for (double& z : depth_of) z = 2 + 40 * rng.uniform01();
+    mvp::FrustumBuffers<S> f;
+    const int n = int(rng.uniform_below(60));
+    for (int i = 0; i < n; ++i) {
+      const S u = S(box.x0 - 2 + (box.width() + 4) * rng.uniform01());
+      const S v = S(box.y0 - 2 + (box.height() + 4) * rng.uniform01());
+      const double z = depth_of[rng.uniform_below(std::uint32_t(surfaces))];
+      f.uv.emplace_back(u, v);
+      f.depth.push_back(S(z + 0.05 * rng.uniform01()));
+      f.index.push_back(mvp::PointIndex(3 * i + 1));
+    }
+    const std::vector<mvp::PointIndex> want = reference_keep(f, mask, m);
+    const S nearest = f.depth.empty() ? S(0) : *std::min_element(f.depth.begin(), f.depth.end());
+    const std::size_t removed = m.apply(f, mask, scratch);
+    CAPTURE(trial);
+    CHECK(removed == std::size_t(n) - want.size());
+    CHECK(std::vector<mvp::PointIndex>(f.index.begin(), f.index.end()) == want);
+    CHECK(f.uv.size() == f.index.size());
+    CHECK(f.depth.size() == f.index.size());
+    if (surfaces > 1 && n > 0) ++multi;
+    if (want.empty())
+      ++dropped;
+    else if (*std::min_element(f.depth.begin(), f.depth.end()) == nearest)
+      ++kept_nearest;
+    else
+      ++kept_other;
+  }
+  CHECK(multi > 100);
+  CHECK(dropped > 20);
+  CHECK(kept_nearest > 100);
+  CHECK(kept_other > 20);
+}

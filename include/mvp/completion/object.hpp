@@ -123,9 +123,16 @@ struct ObjectDepthModel {
     // s.order: point indices by ascending depth (ties by index).
     detail::order_by_depth(std::span<const Scalar>(f.depth), s.order, s.keys);
     const auto depth_at = [&](std::size_t k) { return f.depth[s.order[k]]; };
-    std::size_t clusters = 0;
+    // The clusters' shape: how many, where the nearest one ends, the largest of the others.
+    std::size_t clusters = 0, first_end = 0, largest_other = 0;
     detail::for_each_depth_cluster(n, depth_at, gap_m, gap_rel,
-                                   [&](std::size_t, std::size_t) { return ++clusters < 2; });
+                                   [&](std::size_t begin, std::size_t end) {
+                                     if (clusters++ == 0)
+                                       first_end = end;
+                                     else
+                                       largest_other = std::max(largest_other, end - begin);
+                                     return true;
+                                   });
     const auto drop_all = [&] { return f.compact([](std::size_t) { return false; }); };
     if (clusters == 1 && n < min_points) return drop_all();
     if (clusters == 1) {  // one cluster: the weights only decide whether the mask has support
@@ -133,14 +140,40 @@ struct ObjectDepthModel {
         if (weight(mask, f.uv[i]) > 0) return 0;
       return drop_all();
     }
-    // s.values: the weights.
+    // s.values: the weights, by point index; the nearest cluster's first.
     s.values.resize(n);
-    double total = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      s.values[i] = Scalar(weight(mask, f.uv[i]));
-      total += double(s.values[i]);
+    double first = 0;
+    for (std::size_t k = 0; k < first_end; ++k) {
+      s.values[s.order[k]] = Scalar(weight(mask, f.uv[s.order[k]]));
+      first += double(s.values[s.order[k]]);
     }
-    if (total == 0) return drop_all();
+    std::size_t best_begin = 0, best_end = first_end;
+    // The nearest cluster is the object when it weighs at least the share of the most that any
+    // other could (max_weight a point): the heaviest cluster weighs no more than that bound, so
+    // the choice below would be the same, and the others' insets (this step's main cost) are
+    // spared. (first > 0 then, as another cluster exists: the mask has support.)
+    const double bound = std::max(first, double(max_weight) * double(largest_other));
+    if (!(first >= min_weight_share * bound)) {
+      double total = first;
+      for (std::size_t k = first_end; k < n; ++k) {
+        s.values[s.order[k]] = Scalar(weight(mask, f.uv[s.order[k]]));
+        total += double(s.values[s.order[k]]);
+      }
+      if (total == 0) return drop_all();
+      choose_cluster(n, depth_at, s, best_begin, best_end);
+    }
+    if (best_end - best_begin < min_points) return drop_all();
+    // A cluster is a contiguous depth range, so its points are those with depth in [lo, hi].
+    const Scalar lo = f.depth[s.order[best_begin]], hi = f.depth[s.order[best_end - 1]];
+    return f.compact([&](std::size_t i) { return f.depth[i] >= lo && f.depth[i] <= hi; });
+  }
+
+ private:
+  // The nearest cluster whose weight (s.values, by point index) is at least min_weight_share of
+  // the heaviest cluster's, as [best_begin, best_end) of s.order.
+  template <class Scalar, class DepthAt>
+  void choose_cluster(std::size_t n, const DepthAt& depth_at, const CompletionScratch<Scalar>& s,
+                      std::size_t& best_begin, std::size_t& best_end) const {
     const auto weight_of = [&](std::size_t begin, std::size_t end) {
       double w = 0;
       for (std::size_t k = begin; k < end; ++k) w += double(s.values[s.order[k]]);
@@ -152,7 +185,6 @@ struct ObjectDepthModel {
                                      heaviest = std::max(heaviest, weight_of(begin, end));
                                      return true;
                                    });
-    std::size_t best_begin = 0, best_end = 0;
     detail::for_each_depth_cluster(n, depth_at, gap_m, gap_rel,
                                    [&](std::size_t begin, std::size_t end) {
                                      if (weight_of(begin, end) < min_weight_share * heaviest)
@@ -161,10 +193,6 @@ struct ObjectDepthModel {
                                      best_end = end;
                                      return false;
                                    });
-    if (best_end - best_begin < min_points) return drop_all();
-    // A cluster is a contiguous depth range, so its points are those with depth in [lo, hi].
-    const Scalar lo = f.depth[s.order[best_begin]], hi = f.depth[s.order[best_end - 1]];
-    return f.compact([&](std::size_t i) { return f.depth[i] >= lo && f.depth[i] <= hi; });
   }
 };
 
