@@ -177,7 +177,7 @@ class CameraDepthBuffer {
     detail::fill_cells(block_min_.data(), blocks, kInf);
     // A cell's worth of pixels around the buffer, in Scalar: a projection beyond it lies in no
     // cell of the buffer whatever the rounding, and is skipped before the exact cell test
-    // below (on the nuScenes frame 70 % of a camera's projections).
+    // below (70 % of a camera's projections on nuScenes when built from all of them).
     const auto lo_u = Scalar((double(x0_) - 1) * test.cell_px),
                hi_u = Scalar((double(x0_ + cols_) + 1) * test.cell_px),
                lo_v = Scalar((double(y0_) - 1) * test.cell_px),

@@ -373,7 +373,7 @@ class VirtualPointGenerator {
     // Candidates in ascending projection index (a branch-free append: every projection is
     // written, the count advances over the kept ones), then their pixels. For the occlusion
     // step, first the projections that its z-buffer needs, those in the masks' reach (on
-    // nuScenes a fifth of them), so that its build does not scan them all; the candidates, in
+    // nuScenes 15 % of them), so that its build does not scan them all; the candidates, in
     // the boxes and so in the reach, are then taken from those.
     // (Grown, never resized down: the next camera's larger size would re-initialise them.)
     detail::grow(ws.candidates, n);
