@@ -236,4 +236,10 @@ TEST_CASE("OcclusionTest::validate names the field and the value") {
   t = {};
   t.side_px = INFINITY;
   CHECK(message(t).find("side_px = inf") != std::string::npos);
+  t = {};
+  t.below_px = 70000;  // beyond any image
+  CHECK(message(t).find("below_px = 70000 (must be <= 65536)") != std::string::npos);
+  t = {};
+  t.side_px = 65536;
+  CHECK(message(t).empty());
 }

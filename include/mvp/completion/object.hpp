@@ -66,7 +66,8 @@ void order_by_depth(std::span<const Scalar> depth, std::vector<std::uint32_t>& o
   if constexpr (std::is_same_v<Scalar, float>) {
     keys.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      const auto bits = std::bit_cast<std::uint32_t>(depth[i] + 0.f);  // -0 + 0 = +0
+      // -0 as +0 (and, under flush-to-zero, a denormal that compares equal to 0 as well).
+      const auto bits = std::bit_cast<std::uint32_t>(depth[i] == 0.f ? 0.f : depth[i]);
       const std::uint32_t ordered = bits ^ ((0u - (bits >> 31)) | 0x80000000u);
       keys[i] = std::uint64_t{ordered} << 32 | i;
     }
@@ -151,9 +152,10 @@ struct ObjectDepthModel {
     // The nearest cluster is the object when it weighs at least the share of the most that any
     // other could (max_weight a point): the heaviest cluster weighs no more than that bound, so
     // the choice below would be the same, and the others' insets (this step's main cost) are
-    // spared. (first > 0 then, as another cluster exists: the mask has support.)
+    // spared. first > 0 is asked too: the mask then has support (for valid parameters it
+    // follows from the bound, but the generator does not validate a model set field by field).
     const double bound = std::max(first, double(max_weight) * double(largest_other));
-    if (!(first >= min_weight_share * bound)) {
+    if (!(first > 0 && first >= min_weight_share * bound)) {
       double total = first;
       for (std::size_t k = first_end; k < n; ++k) {
         s.values[s.order[k]] = Scalar(weight(mask, f.uv[s.order[k]]));

@@ -17,10 +17,11 @@
 // cell farther).
 //
 // A depth strategy requests the test by carrying an `OcclusionTest occlusion` member
-// (UsesOcclusion); the generator then builds one CameraDepthBuffer per camera from all of the
-// camera's projections and leaves hidden projections out of that strategy's frustums, counting
-// them (DetectionStats::frustum_hidden, part of frustum_removed). Other strategies never see
-// the step, and painting is unchanged.
+// (UsesOcclusion); the generator then builds one CameraDepthBuffer per camera from the camera's
+// projections that the test can see from its masks (those in OcclusionTest::reach of a mask's
+// box: the same answers as from all of them) and leaves hidden projections out of that
+// strategy's frustums, counting them (DetectionStats::frustum_hidden, part of frustum_removed).
+// Other strategies never see the step, and painting is unchanged.
 #include <algorithm>
 #include <cmath>
 #include <concepts>
@@ -59,6 +60,14 @@ struct OcclusionTest {
     check("margin_m", margin_m, 0);
     check("margin_rel", margin_rel, 0);
     if (cell_px > 4096) detail::fail("OcclusionTest: cell_px = ", cell_px, " (must be <= 4096)");
+    // Images are at most 2^15 pixels a side (camera.hpp); a larger window is meaningless, and
+    // the cell arithmetic stays far from integer overflow.
+    auto bound = [](const char* field, double v) {
+      if (v > 65536) detail::fail("OcclusionTest: ", field, " = ", v, " (must be <= 65536)");
+    };
+    bound("side_px", side_px);
+    bound("above_px", above_px);
+    bound("below_px", below_px);
   }
 
   // The pixels, clipped to the image, that hold every projection whose z-buffer cell
@@ -66,12 +75,16 @@ struct OcclusionTest {
   // side_px, above_px and below_px beyond the query, and the cells it overlaps one cell_px
   // farther; one pixel more absorbs the rounding of the cell computation.
   PixelBox reach(PixelBox box, ImageSize size) const {
+    // In long: no overflow for any finite parameters (an extent is capped at 2^40 pixels, far
+    // beyond any image, so the reach still holds the box).
     const auto extent = [&](double px) {
-      return static_cast<int>(std::min(std::ceil(px + cell_px) + 1, double(1 << 30)));
+      return static_cast<long>(std::min(std::ceil(px + cell_px) + 1, 0x1p40));
     };
-    const int side = extent(side_px), above = extent(above_px), below = extent(below_px);
-    return PixelBox{std::max(0, box.x0 - side), std::max(0, box.y0 - above),
-                    std::min(size.width, box.x1 + side), std::min(size.height, box.y1 + below)};
+    const long side = extent(side_px), above = extent(above_px), below = extent(below_px);
+    return PixelBox{static_cast<int>(std::max(0L, box.x0 - side)),
+                    static_cast<int>(std::max(0L, box.y0 - above)),
+                    static_cast<int>(std::min(long(size.width), box.x1 + side)),
+                    static_cast<int>(std::min(long(size.height), box.y1 + below))};
   }
 };
 
@@ -81,9 +94,6 @@ concept UsesOcclusion = requires(const C& c) {
   { c.occlusion } -> std::convertible_to<const OcclusionTest&>;
 };
 
-// The coarse z-buffer of one camera over a rectangle of its image (the region where hidden
-// tests will be asked: the camera's masks). Reused from sweep to sweep without allocating once
-// it has seen its largest region.
 namespace detail {
 // value into p[0 .. n), with an AVX2 clone: its 32-byte stores (the baseline build has 16-byte
 // ones) reset the z-buffer, about 500 KB a nuScenes sweep, in half the instructions.
@@ -93,6 +103,9 @@ MVP_CLONES void fill_cells(Scalar* p, std::size_t n, Scalar value) {
 }
 }  // namespace detail
 
+// The coarse z-buffer of one camera over a rectangle of its image (the region where hidden
+// tests will be asked: the camera's masks). Reused from sweep to sweep without allocating once
+// it has seen its largest region.
 template <class Scalar>
 class CameraDepthBuffer {
  public:

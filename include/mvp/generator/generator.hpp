@@ -100,7 +100,7 @@ template <class Scalar, class Index>
 struct CameraScratch {
   std::vector<std::uint8_t> covered;        // per 32 px image cell: bit 0, some mask box
                                             // overlaps it; bit 1, some box's occlusion reach
-  std::vector<std::uint32_t> candidates;    // projections in covered cells, ascending
+  std::vector<std::uint32_t> candidates;    // projections in cells of bit 0, ascending
   std::vector<std::uint32_t> reached;       // projections in cells of bit 1 (UsesOcclusion)
   std::size_t num_reached = 0;              // ... the first num_reached of them
   std::vector<std::pair<int, int>> pixels;  // per candidate: (floor(u), floor(v))
@@ -340,9 +340,11 @@ class VirtualPointGenerator {
 
   // Frustum memberships of one camera: CSR over the camera's local detections (list order),
   // projection indices ascending (= ascending point index) inside each. The image is cut into
-  // 32 x 32 pixel cells and the cells that some mask's bounding box overlaps are marked; one
+  // 32 x 32 pixel cells and the cells that some mask's bounding box overlaps are marked; a
   // pass over the projections keeps those in marked cells (the candidates: on the nuScenes
-  // frame about a tenth of them), which are then bucketed by cell (counting sort), so that each
+  // frame about a tenth of them; with the occlusion step, a pass over all of them keeps those
+  // in the masks' reach and a second one takes the candidates from those), which are then
+  // bucketed by cell (counting sort), so that each
   // mask visits only the candidates of the cells its box overlaps instead of every projection
   // testing every mask. Under an exclusive policy (FirstOwner) masks are visited in list order
   // and a projection joins the first mask that contains it.
