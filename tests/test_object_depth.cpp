@@ -452,7 +452,8 @@ TEST_CASE_TEMPLATE("ObjectDepthModel::apply follows its definition on random fru
   // Random blob masks (one or two runs a row, some touching the image edge), points in and
   // around them at depths drawn around a few surfaces, random parameters: the kept points and
   // the removed count against the definition, read with a brute-force inset. Covers the nearest
-  // cluster taken without the others' weights and the full comparison.
+  // cluster taken without the others' weights and the full comparison, and models outside
+  // validate()'s ranges.
   const mvp::ImageSize size{120, 90};
   mvp::SplitMix64 rng(22);
   std::size_t multi = 0, kept_nearest = 0, kept_other = 0, dropped = 0;
@@ -482,6 +483,10 @@ TEST_CASE_TEMPLATE("ObjectDepthModel::apply follows its definition on random fru
     m.max_weight = 1 + int(rng.uniform_below(6));
     m.min_weight_share = 0.25 * double(1 + rng.uniform_below(4));
     m.min_points = 1 + rng.uniform_below(4);
+    // Now and then a model set field by field past validate() (the generator checks only its
+    // occlusion test): no weight at all, or no share; apply() must still follow the definition.
+    if (trial % 10 == 3) m.max_weight = 0;
+    if (trial % 10 == 7) m.min_weight_share = 0;
     const int surfaces = 1 + int(rng.uniform_below(4));
     std::vector<double> depth_of(static_cast<std::size_t>(surfaces));
     for (double& z : depth_of) z = 2 + 40 * rng.uniform01();
