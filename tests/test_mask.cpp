@@ -15,6 +15,7 @@
 
 #include "mvp/core/mask.hpp"
 #include "mvp/core/mask_builders.hpp"
+#include "support/mask_oracles.hpp"
 
 namespace {
 
@@ -191,17 +192,9 @@ TEST_CASE("InstanceMask::pixel finds every pixel in masks of very unequal rows")
 }
 
 TEST_CASE("InstanceMask::inset is the capped cross distance to the nearest non-mask pixel") {
-  // Oracle, from the definition: the smallest d >= 1 with a pixel d steps away along the row or
-  // the column that is inside the image and not in the mask, capped; 0 outside the mask.
+  // Oracle, from the definition (support/mask_oracles.hpp), over the bitmap.
   auto oracle = [](const Bitmap& b, int x, int y, int cap) {
-    if (!b.at(x, y)) return 0;
-    auto outside = [&](int px, int py) {
-      return px >= 0 && py >= 0 && px < b.size.width && py < b.size.height && !b.at(px, py);
-    };
-    for (int d = 1; d < cap; ++d)
-      if (outside(x - d, y) || outside(x + d, y) || outside(x, y - d) || outside(x, y + d))
-        return d;
-    return cap;
+    return mvp::test::brute_inset([&](int px, int py) { return b.at(px, py); }, b.size, x, y, cap);
   };
   std::mt19937 rng(9);
   for (const mvp::ImageSize size : {mvp::ImageSize{1, 1}, {9, 1}, {30, 20}, {65, 40}}) {

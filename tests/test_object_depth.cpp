@@ -20,6 +20,7 @@
 #include "mvp/sampling/given.hpp"
 #include "mvp/sampling/uniform.hpp"
 #include "mvp/sim/scene.hpp"
+#include "support/mask_oracles.hpp"
 #include "support/synthetic.hpp"
 
 namespace {
@@ -377,20 +378,6 @@ TEST_CASE_TEMPLATE("order_by_depth sorts by depth, ties by index, as the compari
 
 namespace {
 
-// InstanceMask::inset read from its definition, pixel by pixel through contains(): the smallest
-// d >= 1 whose pixel d steps along the row or the column, inside the image, is not in the mask.
-int brute_inset(const mvp::InstanceMask& mask, int x, int y, int cap) {
-  if (!mask.contains(x, y)) return 0;
-  const mvp::ImageSize s = mask.image_size();
-  for (int d = 1; d < cap; ++d) {
-    const auto out = [&](int px, int py) {
-      return px >= 0 && py >= 0 && px < s.width && py < s.height && !mask.contains(px, py);
-    };
-    if (out(x - d, y) || out(x + d, y) || out(x, y - d) || out(x, y + d)) return d;
-  }
-  return cap;
-}
-
 // ObjectDepthModel::apply read from its definition (object.hpp): the point indices it keeps,
 // in order.
 template <class S>
@@ -404,9 +391,11 @@ std::vector<mvp::PointIndex> reference_keep(const mvp::FrustumBuffers<S>& f,
                    [&](std::size_t a, std::size_t b) { return f.depth[a] < f.depth[b]; });
   std::vector<int> w(n);
   for (std::size_t i = 0; i < n; ++i)
-    w[i] = std::max(0, brute_inset(mask, int(std::floor(f.uv[i].x())), int(std::floor(f.uv[i].y())),
-                                   m.border_px + m.max_weight) -
-                           m.border_px);
+    w[i] = std::max(
+        0, mvp::test::brute_inset([&](int x, int y) { return mask.contains(x, y); },
+                                  mask.image_size(), int(std::floor(f.uv[i].x())),
+                                  int(std::floor(f.uv[i].y())), m.border_px + m.max_weight) -
+               m.border_px);
   // Clusters of the sorted depths: a new one where the gap exceeds gap_m + gap_rel z.
   std::vector<std::vector<std::size_t>> clusters;
   for (std::size_t k = 0; k < n; ++k) {
@@ -451,9 +440,9 @@ TEST_CASE_TEMPLATE("ObjectDepthModel::apply follows its definition on random fru
                    double) {
   // Random blob masks (one or two runs a row, some touching the image edge), points in and
   // around them at depths drawn around a few surfaces, random parameters: the kept points and
-  // the removed count against the definition, read with a brute-force inset. Covers the nearest
-  // cluster taken without the others' weights and the full comparison, and models outside
-  // validate()'s ranges.
+  // the removed count against the definition, read with a brute-force inset (through contains()).
+  // Covers the nearest cluster taken without the others' weights and the full comparison, and
+  // models outside validate()'s ranges.
   const mvp::ImageSize size{120, 90};
   mvp::SplitMix64 rng(22);
   std::size_t multi = 0, kept_nearest = 0, kept_other = 0, dropped = 0;

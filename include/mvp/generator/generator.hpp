@@ -344,16 +344,15 @@ class VirtualPointGenerator {
   // pass over the projections keeps those in marked cells (the candidates: on the nuScenes
   // frame about a tenth of them; with the occlusion step, a pass over all of them keeps those
   // in the masks' reach and a second one takes the candidates from those), which are then
-  // bucketed by cell (counting sort), so that each
-  // mask visits only the candidates of the cells its box overlaps instead of every projection
-  // testing every mask. Under an exclusive policy (FirstOwner) masks are visited in list order
-  // and a projection joins the first mask that contains it.
+  // bucketed by cell (counting sort), so that each mask visits only the candidates of the cells
+  // its box overlaps instead of every projection testing every mask. Under an exclusive policy
+  // (FirstOwner) masks are visited in list order and a projection joins the first mask that
+  // contains it.
   MVP_STAGE void build_frustums(const ProjectionBuffer<Scalar>& proj, ImageSize size,
                                 std::span<const Detection> detections,
                                 std::span<const std::uint32_t> order,
                                 detail::CameraScratch<Scalar, Index>& ws,
                                 detail::CameraResult<Scalar>& r) const {
-    [[maybe_unused]] const OcclusionTest occlusion = occlusion_test();
     constexpr int shift = 5;  // 32-pixel cells
     const int cols = (size.width + (1 << shift) - 1) >> shift;
     const int rows = (size.height + (1 << shift) - 1) >> shift;
@@ -370,7 +369,8 @@ class VirtualPointGenerator {
       if (box.empty()) continue;
       for_each_cell(box, [&](std::size_t cell) { ws.covered[cell] |= 1; });
       if constexpr (UsesOcclusion<Completion>)
-        for_each_cell(occlusion.reach(box, size), [&](std::size_t cell) { ws.covered[cell] |= 2; });
+        for_each_cell(completion_.occlusion.reach(box, size),
+                      [&](std::size_t cell) { ws.covered[cell] |= 2; });
     }
     // Candidates in ascending projection index (a branch-free append: every projection is
     // written, the count advances over the kept ones), then their pixels. For the occlusion
@@ -473,14 +473,6 @@ class VirtualPointGenerator {
     ws.depth_buffer.build(proj.points(),
                           std::span<const std::uint32_t>(ws.reached.data(), ws.num_reached), size,
                           region, completion_.occlusion);
-  }
-
-  // The strategy's occlusion test (a default one for strategies without it, unused).
-  OcclusionTest occlusion_test() const {
-    if constexpr (UsesOcclusion<Completion>)
-      return completion_.occlusion;
-    else
-      return {};
   }
 
   MVP_STAGE void paint(const ProjectionBuffer<Scalar>& proj, std::span<const Detection> detections,
